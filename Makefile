@@ -1,0 +1,47 @@
+# nocode-hrc without Docker. `make demo` and `make test` install what they need first (scripts/setup.sh).
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+export PATH := $(abspath $(VENV))/bin:$(PATH)
+
+.PHONY: setup demo run test bench bench-% asyncapi broker-setup compose-check constraints clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml constraints.txt scripts/setup.sh
+	bash scripts/setup.sh
+	touch $@
+
+broker-setup: $(STAMP)
+	$(PY) -m shared.broker setup
+
+## The scripted demo: broker + services + a scripted user session, supervised by honcho.
+demo: setup broker-setup
+	$(VENV)/bin/honcho -f Procfile.demo start
+
+## The suite for interactive use: then `nocode prompt` in another terminal.
+run: setup broker-setup
+	$(VENV)/bin/honcho -f Procfile start
+
+test: setup
+	$(PY) -m pytest
+
+bench: setup
+	$(PY) -m shared.bench
+
+bench-%: setup
+	$(PY) -m shared.bench $*
+
+asyncapi: setup
+	$(PY) -m shared.asyncapi > docs/asyncapi.yaml
+
+compose-check: setup broker-setup
+	docker-compose -f docker-compose.yml config -q && docker-compose --profile sim config --services
+
+## Re-pin after changing dependencies in pyproject.toml.
+constraints: setup
+	$(VENV)/bin/pip freeze --exclude-editable | sed '1i # Pinned versions: pip install -c constraints.txt -e .[dev]  (make constraints)' > constraints.txt
+
+clean:
+	rm -rf build $(VENV)

@@ -1,0 +1,595 @@
+asyncapi: 3.0.0
+info:
+  title: nocode-hrc bus
+  version: 1.0.0
+  description: MQTT topics and payloads of nocode-hrc. Generated from shared/topics.py and shared/messages.py by
+    `python -m shared.asyncapi`; do not edit by hand.
+defaultContentType: application/json
+servers:
+  local:
+    host: 127.0.0.1:18830
+    protocol: mqtt
+    protocolVersion: '5'
+channels:
+  status:
+    address: nocode/v1/{cell}/{service}/status
+    description: Retained online/offline of a service; `offline` is its last will.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+    messages:
+      ServiceStatus:
+        $ref: '#/components/messages/ServiceStatus'
+  heartbeat:
+    address: nocode/v1/{cell}/{service}/heartbeat
+    description: Periodic liveness and counters of a service.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+    messages:
+      Heartbeat:
+        $ref: '#/components/messages/Heartbeat'
+  error:
+    address: nocode/v1/{cell}/{service}/error
+    description: A message the service refused (invalid JSON, schema, size) and why.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+    messages:
+      ErrorReport:
+        $ref: '#/components/messages/ErrorReport'
+  intent:
+    address: nocode/v1/{cell}/{service}/intent
+    description: A user's command from voice, the GUI or the keyboard.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - voice
+        - gui
+        - cli
+    messages:
+      Intent:
+        $ref: '#/components/messages/Intent'
+  state:
+    address: nocode/v1/{cell}/{service}/state
+    description: Retained current mode, sub-state and the commands allowed in it.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - fsm
+    messages:
+      FsmState:
+        $ref: '#/components/messages/FsmState'
+  result:
+    address: nocode/v1/{cell}/{service}/result
+    description: 'The FSM''s answer to each intent: accepted, rejected with a reason, or help.'
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - fsm
+    messages:
+      IntentResult:
+        $ref: '#/components/messages/IntentResult'
+  command:
+    address: nocode/v1/{cell}/{service}/command
+    description: An accepted command forwarded to the active mode's service.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - fsm
+    messages:
+      ModeCommand:
+        $ref: '#/components/messages/ModeCommand'
+  event:
+    address: nocode/v1/{cell}/{service}/event
+    description: A mode service's report that changes the FSM's sub-state.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - teaching
+        - teleop
+        - playback
+    messages:
+      ModeEvent:
+        $ref: '#/components/messages/ModeEvent'
+operations:
+  publish_status:
+    action: send
+    channel:
+      $ref: '#/channels/status'
+    messages:
+    - $ref: '#/channels/status/messages/ServiceStatus'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: true
+  publish_heartbeat:
+    action: send
+    channel:
+      $ref: '#/channels/heartbeat'
+    messages:
+    - $ref: '#/channels/heartbeat/messages/Heartbeat'
+    bindings:
+      mqtt:
+        qos: 0
+        retain: false
+  publish_error:
+    action: send
+    channel:
+      $ref: '#/channels/error'
+    messages:
+    - $ref: '#/channels/error/messages/ErrorReport'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_intent:
+    action: send
+    channel:
+      $ref: '#/channels/intent'
+    messages:
+    - $ref: '#/channels/intent/messages/Intent'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_state:
+    action: send
+    channel:
+      $ref: '#/channels/state'
+    messages:
+    - $ref: '#/channels/state/messages/FsmState'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: true
+  publish_result:
+    action: send
+    channel:
+      $ref: '#/channels/result'
+    messages:
+    - $ref: '#/channels/result/messages/IntentResult'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_command:
+    action: send
+    channel:
+      $ref: '#/channels/command'
+    messages:
+    - $ref: '#/channels/command/messages/ModeCommand'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_event:
+    action: send
+    channel:
+      $ref: '#/channels/event'
+    messages:
+    - $ref: '#/channels/event/messages/ModeEvent'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+components:
+  messages:
+    ServiceStatus:
+      name: ServiceStatus
+      title: ServiceStatus
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/ServiceStatus'
+    Heartbeat:
+      name: Heartbeat
+      title: Heartbeat
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/Heartbeat'
+    ErrorReport:
+      name: ErrorReport
+      title: ErrorReport
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/ErrorReport'
+    Intent:
+      name: Intent
+      title: Intent
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/Intent'
+    FsmState:
+      name: FsmState
+      title: FsmState
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/FsmState'
+    IntentResult:
+      name: IntentResult
+      title: IntentResult
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/IntentResult'
+    ModeCommand:
+      name: ModeCommand
+      title: ModeCommand
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/ModeCommand'
+    ModeEvent:
+      name: ModeEvent
+      title: ModeEvent
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/ModeEvent'
+  schemas:
+    Availability:
+      enum:
+      - online
+      - offline
+      title: Availability
+      type: string
+    Command:
+      enum:
+      - help
+      - home
+      - teaching_mode
+      - teleoperation_mode
+      - playback_mode
+      - calibrate
+      - take_point
+      - begin
+      - end
+      - delete
+      - lock
+      - unlock
+      - switch
+      - load
+      - set_speed
+      - set_acceleration
+      - set_blend
+      - dry_run
+      - play
+      - stop
+      title: Command
+      type: string
+    CommandHelp:
+      additionalProperties: false
+      properties:
+        command:
+          $ref: '#/components/schemas/Command'
+        phrases:
+          items:
+            type: string
+          title: Phrases
+          type: array
+        description:
+          title: Description
+          type: string
+      required:
+      - command
+      - phrases
+      - description
+      title: CommandHelp
+      type: object
+    ErrorReport:
+      additionalProperties: false
+      description: Published by a service on its own error topic when it refuses a message it received.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        service:
+          pattern: ^[a-z][a-z0-9_]{0,31}$
+          title: Service
+          type: string
+        topic:
+          description: Topic of the refused message.
+          title: Topic
+          type: string
+        reason:
+          title: Reason
+          type: string
+        payload_excerpt:
+          default: ''
+          maxLength: 256
+          title: Payload Excerpt
+          type: string
+        stamp:
+          title: Stamp
+          type: number
+      required:
+      - service
+      - topic
+      - reason
+      title: ErrorReport
+      type: object
+    FsmState:
+      additionalProperties: false
+      description: 'Retained: where the main controller is and what it accepts now.'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        mode:
+          $ref: '#/components/schemas/Mode'
+        sub_state:
+          description: The active mode's sub-state; equals the mode name in idle.
+          title: Sub State
+          type: string
+        allowed_commands:
+          items:
+            $ref: '#/components/schemas/Command'
+          title: Allowed Commands
+          type: array
+        last_command:
+          anyOf:
+          - $ref: '#/components/schemas/Command'
+          - type: 'null'
+          default: null
+        since:
+          description: When this state was entered, UNIX seconds.
+          title: Since
+          type: number
+      required:
+      - mode
+      - sub_state
+      - allowed_commands
+      - since
+      title: FsmState
+      type: object
+    Header:
+      additionalProperties: false
+      properties:
+        schema_version:
+          default: 1
+          description: Major schema version of the payload.
+          title: Schema Version
+          type: integer
+        source:
+          default: ''
+          description: Service that published the message.
+          title: Source
+          type: string
+        seq:
+          default: 0
+          description: Per-publisher sequence number, increasing by one per message.
+          minimum: 0
+          title: Seq
+          type: integer
+        stamp:
+          default: 0.0
+          description: Publication time, UNIX seconds.
+          minimum: 0
+          title: Stamp
+          type: number
+      title: Header
+      type: object
+    Heartbeat:
+      additionalProperties: false
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        service:
+          pattern: ^[a-z][a-z0-9_]{0,31}$
+          title: Service
+          type: string
+        uptime_s:
+          minimum: 0
+          title: Uptime S
+          type: number
+        handled:
+          default: 0
+          description: Messages handled since start.
+          minimum: 0
+          title: Handled
+          type: integer
+        errors:
+          default: 0
+          description: Messages refused or failed since start.
+          minimum: 0
+          title: Errors
+          type: integer
+      required:
+      - service
+      - uptime_s
+      title: Heartbeat
+      type: object
+    Intent:
+      additionalProperties: false
+      description: A user's command, from whichever input heard it.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        command:
+          $ref: '#/components/schemas/Command'
+        slots:
+          description: 'e.g. {''value'': 50, ''unit'': ''percent''}'
+          patternProperties:
+            ^[a-z][a-z0-9_]{0,31}$:
+              anyOf:
+              - type: number
+              - type: integer
+              - type: string
+          title: Slots
+          type: object
+        source:
+          $ref: '#/components/schemas/IntentSource'
+        confidence:
+          default: 1.0
+          maximum: 1.0
+          minimum: 0.0
+          title: Confidence
+          type: number
+        text:
+          default: ''
+          description: What was heard or typed, for the GUI.
+          maxLength: 500
+          title: Text
+          type: string
+      required:
+      - command
+      - source
+      title: Intent
+      type: object
+    IntentResult:
+      additionalProperties: false
+      description: 'The FSM''s answer to every intent: accepted, rejected with a reason, or the help list.'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        intent:
+          $ref: '#/components/schemas/Intent'
+        outcome:
+          $ref: '#/components/schemas/Outcome'
+        reason:
+          default: ''
+          title: Reason
+          type: string
+        mode:
+          $ref: '#/components/schemas/Mode'
+        sub_state:
+          title: Sub State
+          type: string
+        help:
+          items:
+            $ref: '#/components/schemas/CommandHelp'
+          title: Help
+          type: array
+      required:
+      - intent
+      - outcome
+      - mode
+      - sub_state
+      title: IntentResult
+      type: object
+    IntentSource:
+      enum:
+      - voice
+      - gui
+      - keyboard
+      title: IntentSource
+      type: string
+    Mode:
+      enum:
+      - idle
+      - teaching
+      - teleoperation
+      - playback
+      title: Mode
+      type: string
+    ModeCommand:
+      additionalProperties: false
+      description: An accepted command forwarded by the FSM to the service of the mode it belongs to.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        mode:
+          $ref: '#/components/schemas/Mode'
+        command:
+          $ref: '#/components/schemas/Command'
+        slots:
+          patternProperties:
+            ^[a-z][a-z0-9_]{0,31}$:
+              anyOf:
+              - type: number
+              - type: integer
+              - type: string
+          title: Slots
+          type: object
+        sub_state:
+          description: The mode's sub-state after the FSM's transition.
+          title: Sub State
+          type: string
+        intent_source:
+          $ref: '#/components/schemas/IntentSource'
+        intent_seq:
+          description: Header seq of the intent, to correlate replies.
+          minimum: 0
+          title: Intent Seq
+          type: integer
+      required:
+      - mode
+      - command
+      - sub_state
+      - intent_source
+      - intent_seq
+      title: ModeCommand
+      type: object
+    ModeEvent:
+      additionalProperties: false
+      description: A mode service reports something that changes the FSM's sub-state (e.g. tracking lost).
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        mode:
+          $ref: '#/components/schemas/Mode'
+        event:
+          $ref: '#/components/schemas/ServiceEvent'
+        detail:
+          default: ''
+          title: Detail
+          type: string
+      required:
+      - mode
+      - event
+      title: ModeEvent
+      type: object
+    Outcome:
+      enum:
+      - accepted
+      - rejected
+      - help
+      title: Outcome
+      type: string
+    ServiceEvent:
+      description: What a mode service reports back that changes the FSM's sub-state (not sayable by a user).
+      enum:
+      - calibration_finished
+      - recording_interrupted
+      - hand_lost
+      - playback_finished
+      - command_failed
+      title: ServiceEvent
+      type: string
+    ServiceStatus:
+      additionalProperties: false
+      description: Retained; the broker publishes `offline` as the last will when a service dies.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        service:
+          pattern: ^[a-z][a-z0-9_]{0,31}$
+          title: Service
+          type: string
+        availability:
+          $ref: '#/components/schemas/Availability'
+        detail:
+          default: ''
+          title: Detail
+          type: string
+      required:
+      - service
+      - availability
+      title: ServiceStatus
+      type: object

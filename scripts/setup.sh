@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs what nocode-hrc needs on a fresh Debian/Ubuntu machine, idempotently:
+# Debian packages (the Mosquitto broker, docker-compose to validate the compose file), the virtual
+# environment with the pinned Python packages, and the broker's generated accounts.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+APT_PACKAGES=(mosquitto mosquitto-clients docker-compose)
+missing=()
+for pkg in "${APT_PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing Debian packages: ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+VENV=${VENV:-.venv}
+if [ ! -x "$VENV/bin/python" ]; then
+  echo "setup: creating $VENV"
+  python3 -m venv "$VENV"
+fi
+echo "setup: installing Python packages (pinned by constraints.txt)"
+"$VENV/bin/pip" install -q --disable-pip-version-check -c constraints.txt -e '.[dev]'
+"$VENV/bin/python" -m shared.broker setup

@@ -1,0 +1,1 @@
+"""The keyboard intent source: the redundant input when it is too noisy to speak."""

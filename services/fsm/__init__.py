@@ -1,0 +1,1 @@
+"""The main controller: a state machine whose transitions are the users' commands."""

@@ -1,0 +1,252 @@
+"""The MQTT bus every service talks through (paho-mqtt 2, MQTT 5).
+
+What it does for a service:
+- connects in the background and reconnects with backoff (paho's own), so a broker that is down at start
+  or restarts later is waited for, with a clear log line, instead of crashing the service;
+- keeps a persistent session (fixed client id, session expiry) so QoS 1 messages survive a reconnect;
+- sets a retained `offline` last will on the service's status topic and publishes `online` on connect;
+- stamps every outgoing message's header (source, sequence number, time);
+- remembers what it published retained and publishes it again after a reconnect, so a broker that lost
+  its state (restart without persistence) gets it back;
+- validates every incoming payload against the channel's model; a refused one (too large, not JSON,
+  wrong schema) is answered on the service's own `error` topic and never reaches the handler.
+"""
+
+from __future__ import annotations
+
+import logging
+import socket
+import threading
+import time
+import uuid
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import paho.mqtt.client as mqtt
+from paho.mqtt.enums import CallbackAPIVersion
+from paho.mqtt.packettypes import PacketTypes
+from paho.mqtt.properties import Properties
+from pydantic import ValidationError
+
+from shared import topics
+from shared.config import BusSettings
+from shared.messages import Availability, ErrorReport, Header, Message, ServiceStatus
+
+log = logging.getLogger(__name__)
+
+Handler = Callable[[Message, str], None]
+
+
+class BusError(RuntimeError):
+    pass
+
+
+@dataclass(frozen=True)
+class Sent:
+    """A message handed to paho: its header sequence number, and its delivery to wait for."""
+
+    seq: int
+    mid: int
+    bus: Bus
+
+    def wait(self, timeout_s: float) -> bool:
+        """True once the broker acknowledged it (QoS 1) or it was written (QoS 0); False on timeout or refusal.
+
+        A message published while disconnected stays queued in paho and is sent on reconnect.
+        """
+        return self.bus._wait_delivered(self.mid, timeout_s)
+
+
+@dataclass
+class _Subscription:
+    pattern: str
+    channel: topics.Channel
+    handler: Handler
+
+
+def _describe_validation(exc: ValidationError) -> str:
+    parts = []
+    for e in exc.errors()[:5]:
+        loc = ".".join(str(p) for p in e["loc"]) or "payload"
+        parts.append(f"{loc}: {e['msg']}")
+    return "; ".join(parts)
+
+
+class Bus:
+    def __init__(self, settings: BusSettings, cell: str, service: str, *, account: str | None = None,
+                 persistent: bool = True):
+        self.settings = settings
+        self.cell = topics.check_segment(cell, "cell")
+        self.service = topics.check_segment(service, "service")
+        self.account = account or service
+        self.handled = 0
+        self.errors = 0
+        self._seq = 0
+        self._lock = threading.Lock()
+        self._subscriptions: list[_Subscription] = []
+        self._retained: dict[str, tuple[bytes, int]] = {}
+        self._connected = threading.Event()
+        self._delivery = threading.Condition()
+        self._delivered: OrderedDict[int, int] = OrderedDict()  # mid → PUBACK reason code (bounded)
+        self._persistent = persistent
+        self._status_topic = topics.STATUS.topic(cell, service)
+
+        client_id = f"nocode-{cell}-{service}" if persistent else f"nocode-{cell}-{service}-{uuid.uuid4().hex[:8]}"
+        self._client = mqtt.Client(CallbackAPIVersion.VERSION2, client_id=client_id, protocol=mqtt.MQTTv5)
+        self._client.username_pw_set(self.account, settings.password_for(self.account))
+        self._client.reconnect_delay_set(settings.reconnect_min_s, settings.reconnect_max_s)
+        self._client.will_set(self._status_topic, self._encode(ServiceStatus(
+            service=service, availability=Availability.offline, detail="connection lost")), qos=1, retain=True)
+        self._client.on_connect = self._on_connect
+        self._client.on_disconnect = self._on_disconnect
+        self._client.on_connect_fail = self._on_connect_fail
+        self._client.on_socket_open = self._on_socket_open
+        self._client.on_message = self._on_message
+        self._client.on_publish = self._on_publish
+
+    # ---- lifecycle -----------------------------------------------------------------------------------
+
+    def start(self, wait_s: float | None = None) -> None:
+        """Connect in the background; with wait_s, fail if the broker has not accepted us by then."""
+        props = Properties(PacketTypes.CONNECT)
+        props.SessionExpiryInterval = self.settings.session_expiry_s if self._persistent else 0
+        self._client.connect_async(self.settings.host, self.settings.port, self.settings.keepalive_s,
+                                   clean_start=not self._persistent, properties=props)
+        self._client.loop_start()
+        if wait_s is not None and not self.wait_connected(wait_s):
+            self.close(publish_offline=False)
+            raise BusError(f"{self.service}: broker at {self.settings.host}:{self.settings.port} did not accept "
+                           f"account {self.account!r} within {wait_s:.0f} s")
+
+    def wait_connected(self, timeout_s: float) -> bool:
+        return self._connected.wait(timeout_s)
+
+    @property
+    def connected(self) -> bool:
+        return self._connected.is_set()
+
+    def close(self, publish_offline: bool = True, detail: str = "stopped") -> None:
+        if publish_offline and self.connected:
+            self.publish_message(self._status_topic, ServiceStatus(
+                service=self.service, availability=Availability.offline, detail=detail), qos=1, retain=True).wait(2.0)
+        self._client.disconnect()
+        self._client.loop_stop()
+
+    # ---- publishing ----------------------------------------------------------------------------------
+
+    def _stamp(self, msg: Message) -> tuple[bytes, int]:
+        with self._lock:
+            self._seq += 1
+            seq = self._seq
+        stamped = msg.model_copy(update={"header": Header(source=self.service, seq=seq, stamp=time.time())})
+        return stamped.model_dump_json().encode(), seq
+
+    def _encode(self, msg: Message) -> bytes:
+        return self._stamp(msg)[0]
+
+    def publish(self, channel: topics.Channel, msg: Message) -> Sent:
+        """Publish on this service's own topic of `channel`, with the channel's QoS and retain flag."""
+        if not isinstance(msg, channel.model):
+            raise TypeError(f"{channel.kind} carries {channel.model.__name__}, not {type(msg).__name__}")
+        return self.publish_message(channel.topic(self.cell, self.service), msg, channel.qos, channel.retain)
+
+    def publish_message(self, topic: str, msg: Message, qos: int, retain: bool) -> Sent:
+        payload, seq = self._stamp(msg)
+        return Sent(seq, self.publish_raw(topic, payload, qos, retain).mid, self)
+
+    def publish_raw(self, topic: str, payload: bytes, qos: int = 1, retain: bool = False) -> mqtt.MQTTMessageInfo:
+        """Send bytes as they are (tools and tests); QoS 1 messages are queued while disconnected."""
+        if retain:
+            self._retained[topic] = (payload, qos)
+        info = self._client.publish(topic, payload, qos=qos, retain=retain)
+        if info.rc not in (mqtt.MQTT_ERR_SUCCESS, mqtt.MQTT_ERR_NO_CONN):
+            log.warning("%s: publish to %s failed: %s", self.service, topic, mqtt.error_string(info.rc))
+        return info
+
+    def _on_publish(self, client, userdata, mid, reason_code, properties) -> None:
+        if reason_code.is_failure:
+            log.warning("%s: the broker refused message %d: %s", self.service, mid, reason_code)
+        with self._delivery:
+            self._delivered[mid] = reason_code.value
+            while len(self._delivered) > 4096:
+                self._delivered.popitem(last=False)
+            self._delivery.notify_all()
+
+    def _wait_delivered(self, mid: int, timeout_s: float) -> bool:
+        with self._delivery:
+            if not self._delivery.wait_for(lambda: mid in self._delivered, timeout_s):
+                return False
+            return self._delivered.pop(mid) < 128
+
+    # ---- subscribing ---------------------------------------------------------------------------------
+
+    def subscribe(self, channel: topics.Channel, handler: Handler, publisher: str = topics.ANY) -> str:
+        """Call handler(message, topic) for every valid message of `channel` in this cell from `publisher`."""
+        pattern = channel.pattern(self.cell, publisher)
+        self._subscriptions.append(_Subscription(pattern, channel, handler))
+        if self.connected:
+            self._client.subscribe(pattern, qos=channel.qos)
+        return pattern
+
+    def _on_message(self, client, userdata, msg: mqtt.MQTTMessage) -> None:
+        for sub in self._subscriptions:
+            if mqtt.topic_matches_sub(sub.pattern, msg.topic):
+                self._deliver(sub, msg)
+
+    def _deliver(self, sub: _Subscription, msg: mqtt.MQTTMessage) -> None:
+        size = len(msg.payload)
+        if size > self.settings.max_payload_bytes:
+            self._refuse(msg, f"payload of {size} bytes exceeds the limit of {self.settings.max_payload_bytes}")
+            return
+        try:
+            parsed = sub.channel.model.model_validate_json(msg.payload)
+        except ValidationError as exc:
+            self._refuse(msg, f"invalid {sub.channel.model.__name__}: {_describe_validation(exc)}")
+            return
+        try:
+            sub.handler(parsed, msg.topic)
+            self.handled += 1
+        except Exception as exc:  # a handler bug must not take the service down
+            log.exception("%s: handler for %s failed", self.service, msg.topic)
+            self._refuse(msg, f"handler failed: {type(exc).__name__}: {exc}")
+
+    def _refuse(self, msg: mqtt.MQTTMessage, reason: str) -> None:
+        self.errors += 1
+        log.warning("%s: refused message on %s: %s", self.service, msg.topic, reason)
+        excerpt = msg.payload[:200].decode("utf-8", errors="replace")
+        self.publish(topics.ERROR, ErrorReport(service=self.service, topic=msg.topic, reason=reason,
+                                               payload_excerpt=excerpt))
+
+    # ---- connection callbacks (paho's network thread) ------------------------------------------------
+
+    def _on_connect(self, client, userdata, flags, reason_code, properties) -> None:
+        if reason_code.is_failure:
+            log.error("%s: broker %s:%s refused the connection: %s", self.service, self.settings.host,
+                      self.settings.port, reason_code)
+            return
+        log.info("%s: connected to %s:%s (session present: %s)", self.service, self.settings.host,
+                 self.settings.port, flags.session_present)
+        for sub in self._subscriptions:
+            client.subscribe(sub.pattern, qos=sub.channel.qos)
+        status = self._encode(ServiceStatus(service=self.service, availability=Availability.online))
+        self._retained[self._status_topic] = (status, 1)
+        for topic, (payload, qos) in self._retained.items():
+            client.publish(topic, payload, qos=qos, retain=True)
+        self._connected.set()
+
+    @staticmethod
+    def _on_socket_open(client, userdata, sock) -> None:
+        # paho leaves Nagle on: a burst of small messages (state, result, command) would then wait ~40 ms
+        # for the broker's delayed ACK
+        if hasattr(sock, "setsockopt"):
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+    def _on_connect_fail(self, client, userdata) -> None:
+        log.warning("%s: broker %s:%s unreachable; retrying", self.service, self.settings.host, self.settings.port)
+
+    def _on_disconnect(self, client, userdata, flags, reason_code, properties) -> None:
+        was_connected = self._connected.is_set()
+        self._connected.clear()
+        if was_connected and reason_code != 0:
+            log.warning("%s: lost the broker (%s); reconnecting", self.service, reason_code)

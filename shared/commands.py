@@ -1,0 +1,52 @@
+"""The command set of the whole system: what a user can say, click or type.
+
+Command names are the contract between the intent sources (voice, GUI, keyboard), the FSM and the mode
+services. Their spoken phrases live in config/vocabulary.yaml, so a language change needs no code change.
+"""
+
+from enum import StrEnum
+
+
+class Mode(StrEnum):
+    idle = "idle"
+    teaching = "teaching"
+    teleoperation = "teleoperation"
+    playback = "playback"
+
+
+class Command(StrEnum):
+    # always available
+    help = "help"
+    home = "home"
+    # mode entry (from idle)
+    teaching_mode = "teaching_mode"
+    teleoperation_mode = "teleoperation_mode"
+    playback_mode = "playback_mode"
+    # teaching
+    calibrate = "calibrate"
+    take_point = "take_point"
+    begin = "begin"
+    end = "end"
+    delete = "delete"
+    # teleoperation
+    lock = "lock"
+    unlock = "unlock"
+    switch = "switch"
+    # playback
+    load = "load"
+    set_speed = "set_speed"
+    set_acceleration = "set_acceleration"
+    set_blend = "set_blend"
+    dry_run = "dry_run"
+    play = "play"
+    stop = "stop"
+
+
+class ServiceEvent(StrEnum):
+    """What a mode service reports back that changes the FSM's sub-state (not sayable by a user)."""
+
+    calibration_finished = "calibration_finished"
+    recording_interrupted = "recording_interrupted"
+    hand_lost = "hand_lost"
+    playback_finished = "playback_finished"
+    command_failed = "command_failed"  # the service could not carry out the last command: back to rest

@@ -1,0 +1,84 @@
+"""Starts the real pieces (broker, service processes) for tests, benchmarks and tools."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from shared import topics
+from shared.broker import BrokerFiles, LocalBroker
+from shared.bus import Bus
+from shared.config import REPO_ROOT, BusSettings
+from shared.messages import Availability, ServiceStatus
+
+
+def bus_env(files: BrokerFiles, cell: str = "cell1") -> dict[str, str]:
+    """Environment that points a service process at this broker."""
+    return {"NOCODE_BUS__PORT": str(files.port), "NOCODE_BUS__WS_PORT": str(files.ws_port),
+            "NOCODE_BUS__SECRETS_DIR": str(files.secrets_dir), "NOCODE_CELL": cell,
+            "NOCODE_BUS__RECONNECT_MAX_S": "2"}
+
+
+def bus_settings(files: BrokerFiles, **overrides) -> BusSettings:
+    return BusSettings(port=files.port, ws_port=files.ws_port, secrets_dir=files.secrets_dir,
+                       reconnect_max_s=2, **overrides)
+
+
+class ServiceProcess:
+    """`python -m services.<name>` as a child process, with its output kept in a log file."""
+
+    def __init__(self, name: str, files: BrokerFiles, cell: str = "cell1", env: dict[str, str] | None = None,
+                 log_dir: Path | None = None):
+        self.name, self.files, self.cell = name, files, cell
+        self.env = {**os.environ, **bus_env(files, cell), "PYTHONUNBUFFERED": "1", **(env or {})}
+        self.log_path = (log_dir or files.root) / f"{name}-{cell}.log"
+        self.process: subprocess.Popen | None = None
+
+    def start(self) -> ServiceProcess:
+        log = open(self.log_path, "ab")
+        self.process = subprocess.Popen([sys.executable, "-m", f"services.{self.name}"], cwd=REPO_ROOT,
+                                        env=self.env, stdout=log, stderr=subprocess.STDOUT)
+        return self
+
+    def wait_online(self, timeout_s: float = 20.0) -> None:
+        """Block until the service's retained status says online."""
+        online = threading.Event()
+        watcher = Bus(bus_settings(self.files), self.cell, "cli", persistent=False)
+
+        def on_status(status: ServiceStatus, topic: str) -> None:
+            if status.availability is Availability.online:
+                online.set()
+
+        watcher.subscribe(topics.STATUS, on_status, publisher=self.name)
+        watcher.start(wait_s=10)
+        try:
+            deadline = time.monotonic() + timeout_s
+            while not online.wait(0.1):
+                if self.process.poll() is not None:
+                    raise RuntimeError(f"{self.name} exited with {self.process.returncode}:\n{self.output()}")
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"{self.name} not online within {timeout_s} s:\n{self.output()}")
+        finally:
+            watcher.close(publish_offline=False)
+
+    def output(self) -> str:
+        return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
+
+    def stop(self, timeout_s: float = 10.0) -> int | None:
+        if self.process is None:
+            return None
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        return self.process.returncode
+
+
+__all__ = ["LocalBroker", "ServiceProcess", "bus_env", "bus_settings"]

@@ -1,0 +1,66 @@
+"""Runs a service: settings, logging, the bus, a heartbeat, and a clean stop on SIGTERM/SIGINT."""
+
+from __future__ import annotations
+
+import logging
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from typing import Protocol
+
+from shared import topics
+from shared.bus import Bus
+from shared.config import ConfigError, ServiceSettings, load_settings
+from shared.messages import Heartbeat
+
+log = logging.getLogger(__name__)
+
+
+class Service(Protocol):
+    def start(self) -> None:
+        """Called once the bus is set up (subscriptions registered before connecting are fine too)."""
+
+    def stop(self) -> None:
+        """Release what the service holds (devices, files); the bus is still connected."""
+
+
+def configure_logging(level: str) -> None:
+    logging.basicConfig(level=level.upper(), stream=sys.stderr,
+                        format="%(asctime)s %(levelname)-7s %(name)s: %(message)s")
+
+
+def run_service(settings_cls: type[ServiceSettings], build: Callable[[ServiceSettings, Bus], Service]) -> int:
+    """Entry point body of every service's __main__: returns the process exit code."""
+    try:
+        settings = load_settings(settings_cls)
+        configure_logging(settings.log_level)
+        bus = Bus(settings.bus, settings.cell, settings_cls.service)
+        service = build(settings, bus)
+    except ConfigError as exc:
+        print(f"{settings_cls.service}: {exc}", file=sys.stderr)
+        return 2
+
+    stopping = threading.Event()
+
+    def request_stop(signum, _frame):
+        log.info("%s: %s received, stopping", settings_cls.service, signal.Signals(signum).name)
+        stopping.set()
+
+    signal.signal(signal.SIGTERM, request_stop)
+    signal.signal(signal.SIGINT, request_stop)
+
+    started = time.monotonic()
+    service.start()
+    bus.start()
+    log.info("%s: running in cell %s, broker %s:%s", settings_cls.service, settings.cell, settings.bus.host,
+             settings.bus.port)
+    while not stopping.wait(settings.heartbeat_s):
+        if bus.connected:
+            bus.publish(topics.HEARTBEAT, Heartbeat(service=settings_cls.service,
+                                                    uptime_s=time.monotonic() - started,
+                                                    handled=bus.handled, errors=bus.errors))
+    service.stop()
+    bus.close()
+    return 0

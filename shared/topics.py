@@ -1,0 +1,85 @@
+"""Topic names, in one place: nocode/v1/{cell}/{service}/{kind}.
+
+The cell segment lets several work cells share one broker without seeing each other; the service segment
+is the publisher, which is what the broker's ACL keys on (each account writes only below its own name).
+Each Channel binds a topic kind to its payload model and delivery: the AsyncAPI document is made from these.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from shared import messages as m
+
+ROOT = "nocode/v1"
+ANY = "+"
+_SEGMENT = re.compile(r"^[a-z0-9][a-z0-9_-]{0,31}$")
+
+
+def check_segment(value: str, what: str) -> str:
+    if not _SEGMENT.match(value):
+        raise ValueError(f"{what} {value!r} is not a valid topic segment (lower-case letters, digits, _ and -)")
+    return value
+
+
+def topic(cell: str, service: str, kind: str) -> str:
+    check_segment(cell, "cell")
+    if service != ANY:
+        check_segment(service, "service")
+    return f"{ROOT}/{cell}/{service}/{kind}"
+
+
+def parse(topic_name: str) -> tuple[str, str, str]:
+    """(cell, service, kind) of a concrete topic."""
+    parts = topic_name.split("/")
+    if len(parts) != 5 or "/".join(parts[:2]) != ROOT:
+        raise ValueError(f"{topic_name!r} is not a nocode topic")
+    return parts[2], parts[3], parts[4]
+
+
+@dataclass(frozen=True)
+class Channel:
+    kind: str
+    model: type[m.Message]
+    qos: int
+    retain: bool
+    publishers: tuple[str, ...]  # ("*",) = every service
+    description: str
+
+    def topic(self, cell: str, service: str) -> str:
+        if self.publishers != ("*",) and service not in self.publishers:
+            raise ValueError(f"{service!r} does not publish {self.kind!r} (publishers: {self.publishers})")
+        return topic(cell, service, self.kind)
+
+    def pattern(self, cell: str, service: str = ANY) -> str:
+        """Subscription filter: from one publisher, or from any (`+`)."""
+        return topic(cell, service, self.kind)
+
+
+EVERY_SERVICE = ("*",)
+INTENT_SOURCES = ("voice", "gui", "cli")
+MODE_SERVICES = ("teaching", "teleop", "playback")
+
+STATUS = Channel("status", m.ServiceStatus, 1, True, EVERY_SERVICE,
+                 "Retained online/offline of a service; `offline` is its last will.")
+HEARTBEAT = Channel("heartbeat", m.Heartbeat, 0, False, EVERY_SERVICE,
+                    "Periodic liveness and counters of a service.")
+ERROR = Channel("error", m.ErrorReport, 1, False, EVERY_SERVICE,
+                "A message the service refused (invalid JSON, schema, size) and why.")
+INTENT = Channel("intent", m.Intent, 1, False, INTENT_SOURCES,
+                 "A user's command from voice, the GUI or the keyboard.")
+FSM_STATE = Channel("state", m.FsmState, 1, True, ("fsm",),
+                    "Retained current mode, sub-state and the commands allowed in it.")
+FSM_RESULT = Channel("result", m.IntentResult, 1, False, ("fsm",),
+                     "The FSM's answer to each intent: accepted, rejected with a reason, or help.")
+MODE_COMMAND = Channel("command", m.ModeCommand, 1, False, ("fsm",),
+                       "An accepted command forwarded to the active mode's service.")
+MODE_EVENT = Channel("event", m.ModeEvent, 1, False, MODE_SERVICES,
+                     "A mode service's report that changes the FSM's sub-state.")
+
+CHANNELS: tuple[Channel, ...] = (STATUS, HEARTBEAT, ERROR, INTENT, FSM_STATE, FSM_RESULT, MODE_COMMAND, MODE_EVENT)
+
+# Broker accounts: one per service (the ACL lets each write only below nocode/v1/+/<account>/).
+SERVICES: tuple[str, ...] = ("fsm", "cli", "gui", "voice", "vision", "teaching", "teleop", "playback",
+                             "robot_bridge")

@@ -1,0 +1,101 @@
+"""Fixtures: a real Mosquitto with the project's broker/ config on free ports, service processes, and a
+recorder that collects what crosses the bus."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+
+import pytest
+
+from shared import topics
+from shared.bus import Bus
+from shared.harness import LocalBroker, ServiceProcess, bus_settings
+from shared.messages import Message
+
+
+@pytest.fixture
+def broker(tmp_path):
+    with LocalBroker.on_free_ports(tmp_path / "broker") as b:
+        yield b
+
+
+@pytest.fixture
+def start_service(broker):
+    started: list[ServiceProcess] = []
+
+    def start(name: str, cell: str = "cell1", env: dict[str, str] | None = None) -> ServiceProcess:
+        proc = ServiceProcess(name, broker.files, cell=cell, env=env).start()
+        started.append(proc)
+        proc.wait_online()
+        return proc
+
+    yield start
+    for proc in started:
+        proc.stop()
+
+
+@pytest.fixture
+def fsm(start_service):
+    return start_service("fsm")
+
+
+class Recorder:
+    """A client on the bus (as some service account) that keeps every message of the channels it watches."""
+
+    def __init__(self, bus: Bus):
+        self.bus = bus
+        self.messages: list[tuple[str, Message]] = []
+        self._cond = threading.Condition()
+
+    def watch(self, channel: topics.Channel, publisher: str = topics.ANY) -> Recorder:
+        self.bus.subscribe(channel, self._keep, publisher=publisher)
+        return self
+
+    def start(self) -> Recorder:
+        self.bus.start(wait_s=10)
+        return self
+
+    def _keep(self, msg: Message, topic: str) -> None:
+        with self._cond:
+            self.messages.append((topic, msg))
+            self._cond.notify_all()
+
+    def of(self, model: type[Message]) -> list[Message]:
+        with self._cond:
+            return [m for _, m in self.messages if isinstance(m, model)]
+
+    def wait_for(self, model: type[Message], predicate: Callable[[Message], bool] = lambda m: True,
+                 timeout_s: float = 10.0) -> Message:
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while True:
+                for _, m in self.messages:
+                    if isinstance(m, model) and predicate(m):
+                        return m
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    seen = [f"{t}: {m.model_dump_json()[:160]}" for t, m in self.messages[-10:]]
+                    raise AssertionError(f"no matching {model.__name__} within {timeout_s} s; last seen:\n"
+                                         + "\n".join(seen))
+                self._cond.wait(remaining)
+
+    def clear(self) -> None:
+        with self._cond:
+            self.messages.clear()
+
+
+@pytest.fixture
+def client(broker):
+    """A connected bus client with the keyboard's account (cli), plus a recorder on it."""
+    made: list[Bus] = []
+
+    def make(cell: str = "cell1", account: str = "cli") -> Recorder:
+        bus = Bus(bus_settings(broker.files), cell, account, persistent=False)
+        made.append(bus)
+        return Recorder(bus)
+
+    yield make
+    for bus in made:
+        bus.close(publish_offline=False)

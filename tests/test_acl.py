@@ -1,0 +1,78 @@
+"""The broker's accounts and ACL (broker/acl): each service writes only below its own name."""
+
+import threading
+
+import paho.mqtt.client as mqtt
+import pytest
+from paho.mqtt.enums import CallbackAPIVersion
+
+NOT_AUTHORIZED = 135
+NO_MATCHING_SUBSCRIBERS = 16  # a success code: accepted, nobody listening
+
+
+def connect(files, username, password):
+    """A raw MQTT 5 client; returns (client, connack reason code)."""
+    done = threading.Event()
+    codes = []
+    client = mqtt.Client(CallbackAPIVersion.VERSION2, protocol=mqtt.MQTTv5)
+    if username is not None:
+        client.username_pw_set(username, password)
+
+    def on_connect(c, userdata, flags, reason_code, props):
+        codes.append(reason_code)
+        done.set()
+
+    client.on_connect = on_connect
+    client.connect("127.0.0.1", files.port)
+    client.loop_start()
+    assert done.wait(5), "no CONNACK"
+    return client, codes[0]
+
+
+def password(files, account):
+    return (files.secrets_dir / f"{account}.password").read_text().strip()
+
+
+def puback_code(client, topic) -> int:
+    acked = threading.Event()
+    codes = {}
+
+    def on_publish(c, userdata, mid, reason_code, props):
+        codes[mid] = reason_code.value
+        acked.set()
+
+    client.on_publish = on_publish
+    info = client.publish(topic, b"{}", qos=1)
+    assert acked.wait(5), "no PUBACK"
+    return codes[info.mid]
+
+
+def test_service_publishes_its_own_topics_but_not_anothers(broker):
+    files = broker.files
+    cli, rc = connect(files, "cli", password(files, "cli"))
+    assert not rc.is_failure
+    try:
+        assert puback_code(cli, "nocode/v1/cell1/cli/intent") == NO_MATCHING_SUBSCRIBERS
+        assert puback_code(cli, "nocode/v1/cell1/fsm/state") == NOT_AUTHORIZED
+        assert puback_code(cli, "nocode/v1/cell2/robot_bridge/command") == NOT_AUTHORIZED
+        assert puback_code(cli, "elsewhere/topic") == NOT_AUTHORIZED
+    finally:
+        cli.loop_stop()
+        cli.disconnect()
+
+
+@pytest.mark.parametrize("username,secret", [("intruder", "guess"), ("fsm", "wrong password"), (None, None)],
+                         ids=["unknown user", "wrong password", "anonymous"])
+def test_unknown_or_anonymous_clients_are_refused(broker, username, secret):
+    client, rc = connect(broker.files, username, secret)
+    client.loop_stop()
+    assert rc.is_failure
+    assert rc.value in (NOT_AUTHORIZED, 134)  # 134: bad user name or password
+
+
+def test_passwords_are_generated_per_account_and_not_in_the_repo(broker):
+    files = broker.files
+    cli, fsm = password(files, "cli"), password(files, "fsm")
+    assert len(cli) >= 24 and cli != fsm
+    passwd = (files.root / "local" / "passwd").read_text()
+    assert "cli:$7$" in passwd and cli not in passwd, "the broker's file holds hashes only"
