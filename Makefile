@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: setup demo run test bench bench-% asyncapi broker-setup compose-check constraints clean
+.PHONY: setup recordings demo run test bench bench-% asyncapi broker-setup compose-check constraints clean
 
 setup: $(STAMP)
 
@@ -16,12 +16,17 @@ $(STAMP): pyproject.toml constraints.txt scripts/setup.sh
 broker-setup: $(STAMP)
 	$(PY) -m shared.broker setup
 
+## Synthetic camera recordings (fixed seed) from the hand photographs in ../shared/fixtures.
+recordings: setup
+	$(PY) -m services.vision.make_recording --if-missing --scenario demo --out build/recordings/demo.db3
+	$(PY) -m services.vision.make_recording --if-missing --scenario teleop --out build/recordings/teleop.db3
+
 ## The scripted demo: broker + services + a scripted user session, supervised by honcho.
-demo: setup broker-setup
+demo: setup broker-setup recordings
 	$(VENV)/bin/honcho -f Procfile.demo start
 
 ## The suite for interactive use: then `nocode prompt` in another terminal.
-run: setup broker-setup
+run: setup broker-setup recordings
 	$(VENV)/bin/honcho -f Procfile start
 
 test: setup
@@ -41,7 +46,7 @@ compose-check: setup broker-setup
 
 ## Re-pin after changing dependencies in pyproject.toml.
 constraints: setup
-	$(VENV)/bin/pip freeze --exclude-editable | sed '1i # Pinned versions: pip install -c constraints.txt -e .[dev]  (make constraints)' > constraints.txt
+	$(VENV)/bin/pip freeze --exclude-editable | sed '1i # Pinned versions: pip install -c constraints.txt -e .[dev,vision]  (make constraints)' > constraints.txt
 
 clean:
 	rm -rf build $(VENV)

@@ -1,6 +1,6 @@
 # nocode-hrc on the industrial PC: `make broker-setup` once (generates the accounts), then `docker compose up`.
-# Profiles: (none) broker + controller; `sim` adds the simulated side (today: the scripted demo session);
-# `hardware` is for the camera and robot drivers, which join as their services land.
+# Profiles: (none) broker + controller; `sim` adds the simulated side (cameras played from recordings, the
+# scripted demo session); `hardware` the live drivers (RealSense cameras by serial; the robot joins later).
 # Every service here is also in the Procfile (the path without Docker).
 
 x-service: &service
@@ -8,6 +8,19 @@ x-service: &service
     context: .
     dockerfile: docker/service.Dockerfile
   image: nocode-hrc/service:latest
+
+x-vision: &vision
+  <<: *service
+  build:
+    context: .
+    dockerfile: docker/service.Dockerfile
+    args:
+      EXTRAS: vision
+      APT_PACKAGES: libusb-1.0-0 libgl1 libglib2.0-0
+  image: nocode-hrc/vision:latest
+  volumes:
+    - ./build/recordings:/app/build/recordings:ro
+    - ./build/profiles:/app/build/profiles
   depends_on: [broker]
   restart: unless-stopped
   environment:
@@ -32,6 +45,51 @@ services:
     secrets:
       - {source: fsm, target: fsm.password}
 
+  # the teaching camera: a recording (default and `sim`) or the live D415 (`hardware`)
+  vision:
+    <<: *vision
+    command: ["python", "-m", "services.vision"]
+    profiles: [sim]
+    secrets:
+      - {source: vision, target: vision.password}
+
+  vision-live:
+    <<: *vision
+    command: ["python", "-m", "services.vision"]
+    profiles: [hardware]
+    privileged: true            # USB access to the RealSense
+    volumes:
+      - /dev/bus/usb:/dev/bus/usb
+      - ./build/profiles:/app/build/profiles
+    environment:
+      NOCODE_CELL: ${NOCODE_CELL:-cell1}
+      NOCODE_SOURCE__KIND: live
+      NOCODE_SOURCE__SERIAL: ${TEACHING_CAMERA_SERIAL:-}
+    secrets:
+      - {source: vision, target: vision.password}
+
+  # the teleoperation camera facing the user (a D435)
+  vision_teleop:
+    <<: *vision
+    command: ["python", "-m", "services.vision_teleop"]
+    profiles: [sim]
+    secrets:
+      - {source: vision_teleop, target: vision_teleop.password}
+
+  vision_teleop-live:
+    <<: *vision
+    command: ["python", "-m", "services.vision_teleop"]
+    profiles: [hardware]
+    privileged: true
+    volumes:
+      - /dev/bus/usb:/dev/bus/usb
+    environment:
+      NOCODE_CELL: ${NOCODE_CELL:-cell1}
+      NOCODE_SOURCE__KIND: live
+      NOCODE_SOURCE__SERIAL: ${TELEOP_CAMERA_SERIAL:-}
+    secrets:
+      - {source: vision_teleop, target: vision_teleop.password}
+
   demo:
     <<: *service
     profiles: [sim]
@@ -47,3 +105,5 @@ volumes:
 secrets:
   fsm: {file: ./build/broker/secrets/fsm.password}
   cli: {file: ./build/broker/secrets/cli.password}
+  vision: {file: ./build/broker/secrets/vision.password}
+  vision_teleop: {file: ./build/broker/secrets/vision_teleop.password}

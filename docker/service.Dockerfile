@@ -14,6 +14,8 @@ COPY services ./services
 # Optional dependency groups of pyproject.toml (e.g. "vision"), pinned by constraints.txt.
 ARG EXTRAS=""
 RUN pip install --no-cache-dir -c constraints.txt ".${EXTRAS:+[$EXTRAS]}"
+# the hand model is built from the pinned mediapipe 0.10.21 wheel at build time, never at run time
+RUN case ",$EXTRAS," in *,vision,*) python -m services.vision.model ;; esac
 COPY config ./config
 
 ENV NOCODE_CONFIG_DIR=/app/config \

@@ -113,6 +113,86 @@ channels:
     messages:
       ModeEvent:
         $ref: '#/components/messages/ModeEvent'
+  fingertip:
+    address: nocode/v1/{cell}/{service}/fingertip
+    description: The index fingertip in the marker frame at camera rate.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - vision
+    messages:
+      FingertipPose:
+        $ref: '#/components/messages/FingertipPose'
+  marker:
+    address: nocode/v1/{cell}/{service}/marker
+    description: Retained target frame (marker pose) in use.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - vision
+    messages:
+      MarkerStatus:
+        $ref: '#/components/messages/MarkerStatus'
+  camera:
+    address: nocode/v1/{cell}/{service}/camera
+    description: Retained state of the camera behind a vision service.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - vision
+        - vision_teleop
+    messages:
+      CameraStatus:
+        $ref: '#/components/messages/CameraStatus'
+  preview:
+    address: nocode/v1/{cell}/{service}/preview
+    description: Annotated camera view at a reduced rate, for the GUI.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - vision
+        - vision_teleop
+    messages:
+      PreviewImage:
+        $ref: '#/components/messages/PreviewImage'
+  hand:
+    address: nocode/v1/{cell}/{service}/hand
+    description: The palm centre in the teleoperation camera's frame.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - vision_teleop
+    messages:
+      HandPosition:
+        $ref: '#/components/messages/HandPosition'
+  calibration:
+    address: nocode/v1/{cell}/{service}/calibration
+    description: Result of a per-user finger calibration.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - vision
+    messages:
+      CalibrationResult:
+        $ref: '#/components/messages/CalibrationResult'
 operations:
   publish_status:
     action: send
@@ -194,6 +274,66 @@ operations:
       mqtt:
         qos: 1
         retain: false
+  publish_fingertip:
+    action: send
+    channel:
+      $ref: '#/channels/fingertip'
+    messages:
+    - $ref: '#/channels/fingertip/messages/FingertipPose'
+    bindings:
+      mqtt:
+        qos: 0
+        retain: false
+  publish_marker:
+    action: send
+    channel:
+      $ref: '#/channels/marker'
+    messages:
+    - $ref: '#/channels/marker/messages/MarkerStatus'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: true
+  publish_camera:
+    action: send
+    channel:
+      $ref: '#/channels/camera'
+    messages:
+    - $ref: '#/channels/camera/messages/CameraStatus'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: true
+  publish_preview:
+    action: send
+    channel:
+      $ref: '#/channels/preview'
+    messages:
+    - $ref: '#/channels/preview/messages/PreviewImage'
+    bindings:
+      mqtt:
+        qos: 0
+        retain: false
+  publish_hand:
+    action: send
+    channel:
+      $ref: '#/channels/hand'
+    messages:
+    - $ref: '#/channels/hand/messages/HandPosition'
+    bindings:
+      mqtt:
+        qos: 0
+        retain: false
+  publish_calibration:
+    action: send
+    channel:
+      $ref: '#/channels/calibration'
+    messages:
+    - $ref: '#/channels/calibration/messages/CalibrationResult'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
 components:
   messages:
     ServiceStatus:
@@ -244,6 +384,42 @@ components:
       contentType: application/json
       payload:
         $ref: '#/components/schemas/ModeEvent'
+    FingertipPose:
+      name: FingertipPose
+      title: FingertipPose
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/FingertipPose'
+    MarkerStatus:
+      name: MarkerStatus
+      title: MarkerStatus
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/MarkerStatus'
+    CameraStatus:
+      name: CameraStatus
+      title: CameraStatus
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/CameraStatus'
+    PreviewImage:
+      name: PreviewImage
+      title: PreviewImage
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/PreviewImage'
+    HandPosition:
+      name: HandPosition
+      title: HandPosition
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/HandPosition'
+    CalibrationResult:
+      name: CalibrationResult
+      title: CalibrationResult
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/CalibrationResult'
   schemas:
     Availability:
       enum:
@@ -251,6 +427,85 @@ components:
       - offline
       title: Availability
       type: string
+    CalibrationResult:
+      additionalProperties: false
+      description: Outcome of a per-user finger calibration.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        user:
+          title: User
+          type: string
+        ok:
+          title: Ok
+          type: boolean
+        reason:
+          default: ''
+          title: Reason
+          type: string
+        offset_finger_mm:
+          anyOf:
+          - maxItems: 3
+            minItems: 3
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          description: Along the finger, across it, up.
+          title: Offset Finger Mm
+        samples:
+          default: 0
+          minimum: 0
+          title: Samples
+          type: integer
+        residual_mm:
+          default: 0.0
+          minimum: 0
+          title: Residual Mm
+          type: number
+      required:
+      - user
+      - ok
+      title: CalibrationResult
+      type: object
+    CameraState:
+      enum:
+      - starting
+      - streaming
+      - stalled
+      - disconnected
+      - ended
+      title: CameraState
+      type: string
+    CameraStatus:
+      additionalProperties: false
+      description: 'Retained: the camera behind a vision service.'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        camera:
+          description: Serial number, or the recording's path.
+          title: Camera
+          type: string
+        state:
+          $ref: '#/components/schemas/CameraState'
+        detail:
+          default: ''
+          title: Detail
+          type: string
+        fps:
+          default: 0.0
+          minimum: 0
+          title: Fps
+          type: number
+      required:
+      - camera
+      - state
+      title: CameraStatus
+      type: object
     Command:
       enum:
       - help
@@ -325,6 +580,95 @@ components:
       - reason
       title: ErrorReport
       type: object
+    FingertipPose:
+      additionalProperties: false
+      description: The index fingertip at camera rate (QoS 0). Positions in metres.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        camera:
+          description: Camera serial number.
+          title: Camera
+          type: string
+        frame_number:
+          minimum: 0
+          title: Frame Number
+          type: integer
+        frame_stamp:
+          description: Camera timestamp of the frame, s.
+          title: Frame Stamp
+          type: number
+        tracking:
+          $ref: '#/components/schemas/TrackingState'
+        in_target_frame:
+          description: 'False: no valid marker pose, p_target is absent.'
+          title: In Target Frame
+          type: boolean
+        p_target:
+          anyOf:
+          - maxItems: 3
+            minItems: 3
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          description: Fingertip in the marker (target) frame, finger offset applied.
+          title: P Target
+        rvec_target:
+          anyOf:
+          - maxItems: 3
+            minItems: 3
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          description: Finger direction (landmark 7 → 8) as the Rodrigues vector of the rotation taking the target
+            z axis onto it.
+          title: Rvec Target
+        p_camera:
+          anyOf:
+          - maxItems: 3
+            minItems: 3
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          description: Fingertip in the camera frame, before the finger offset.
+          title: P Camera
+        confidence:
+          maximum: 1
+          minimum: 0
+          title: Confidence
+          type: number
+        latency_s:
+          description: Frame arrival to publication.
+          minimum: 0
+          title: Latency S
+          type: number
+        user:
+          description: Finger calibration profile in use.
+          title: User
+          type: string
+      required:
+      - camera
+      - frame_number
+      - frame_stamp
+      - tracking
+      - in_target_frame
+      - confidence
+      - latency_s
+      - user
+      title: FingertipPose
+      type: object
     FsmState:
       additionalProperties: false
       description: 'Retained: where the main controller is and what it accepts now.'
@@ -357,6 +701,44 @@ components:
       - allowed_commands
       - since
       title: FsmState
+      type: object
+    HandPosition:
+      additionalProperties: false
+      description: 'Teleoperation camera: the palm centre in that camera''s frame (QoS 0).'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        camera:
+          title: Camera
+          type: string
+        frame_number:
+          minimum: 0
+          title: Frame Number
+          type: integer
+        tracking:
+          $ref: '#/components/schemas/TrackingState'
+        p_camera:
+          anyOf:
+          - maxItems: 3
+            minItems: 3
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          title: P Camera
+        latency_s:
+          minimum: 0
+          title: Latency S
+          type: number
+      required:
+      - camera
+      - frame_number
+      - tracking
+      - latency_s
+      title: HandPosition
       type: object
     Header:
       additionalProperties: false
@@ -490,6 +872,63 @@ components:
       - keyboard
       title: IntentSource
       type: string
+    MarkerStatus:
+      additionalProperties: false
+      description: 'Retained: the target frame the vision service uses.'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        camera:
+          title: Camera
+          type: string
+        detected:
+          description: Marker seen in the latest frame.
+          title: Detected
+          type: boolean
+        valid:
+          description: A target frame is in force (possibly held after the marker was hidden).
+          title: Valid
+          type: boolean
+        X_camera_target_translation:
+          anyOf:
+          - maxItems: 3
+            minItems: 3
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          title: X Camera Target Translation
+        X_camera_target_rvec:
+          anyOf:
+          - maxItems: 3
+            minItems: 3
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          title: X Camera Target Rvec
+        reprojection_px:
+          default: 0.0
+          minimum: 0
+          title: Reprojection Px
+          type: number
+        views_averaged:
+          default: 0
+          minimum: 0
+          title: Views Averaged
+          type: integer
+      required:
+      - camera
+      - detected
+      - valid
+      title: MarkerStatus
+      type: object
     Mode:
       enum:
       - idle
@@ -562,6 +1001,34 @@ components:
       - help
       title: Outcome
       type: string
+    PreviewImage:
+      additionalProperties: false
+      description: 'Reduced-rate annotated view for the GUI (QoS 0): landmarks, marker axes, the path so far.'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        frame_number:
+          minimum: 0
+          title: Frame Number
+          type: integer
+        width:
+          exclusiveMinimum: 0
+          title: Width
+          type: integer
+        height:
+          exclusiveMinimum: 0
+          title: Height
+          type: integer
+        jpeg_base64:
+          title: Jpeg Base64
+          type: string
+      required:
+      - frame_number
+      - width
+      - height
+      - jpeg_base64
+      title: PreviewImage
+      type: object
     ServiceEvent:
       description: What a mode service reports back that changes the FSM's sub-state (not sayable by a user).
       enum:
@@ -593,3 +1060,10 @@ components:
       - availability
       title: ServiceStatus
       type: object
+    TrackingState:
+      enum:
+      - tracked
+      - predicted
+      - lost
+      title: TrackingState
+      type: string

@@ -9,14 +9,18 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import ClassVar, TypeVar
+from typing import Annotated, ClassVar, TypeVar
 
-from pydantic import BaseModel, Field, SecretStr, field_validator
+from pydantic import AfterValidator, BaseModel, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, PydanticBaseSettingsSource, SettingsConfigDict, YamlConfigSettingsSource
 
 from shared.topics import check_segment
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+RepoPath = Annotated[Path, AfterValidator(lambda p: p if p.is_absolute() else REPO_ROOT / p)]
+"""A path in configuration: relative ones are taken from the project root, wherever the service runs."""
 
 
 def config_dir() -> Path:
@@ -35,7 +39,7 @@ class BusSettings(BaseModel):
     reconnect_min_s: int = Field(1, ge=1)
     reconnect_max_s: int = Field(10, ge=1)
     session_expiry_s: int = Field(3600, ge=0, description="How long the broker keeps a service's session.")
-    secrets_dir: Path = Field(REPO_ROOT / "build" / "broker" / "secrets",
+    secrets_dir: RepoPath = Field(REPO_ROOT / "build" / "broker" / "secrets",
                               description="Folder of <account>.password files written by broker setup.")
     password: SecretStr | None = Field(None, description="Overrides the password file.")
     max_payload_bytes: int = Field(256 * 1024, ge=1024, description="Larger messages are refused.")

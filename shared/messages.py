@@ -150,3 +150,90 @@ class ModeEvent(Message):
     mode: Mode
     event: ServiceEvent
     detail: str = ""
+
+
+# ---- vision ----------------------------------------------------------------------------------------
+
+Vec3 = tuple[float, float, float]
+
+
+class TrackingState(StrEnum):
+    tracked = "tracked"
+    predicted = "predicted"  # bridged over a short dropout by the Kalman filter
+    lost = "lost"
+
+
+class FingertipPose(Message):
+    """The index fingertip at camera rate (QoS 0). Positions in metres."""
+
+    camera: str = Field(description="Camera serial number.")
+    frame_number: int = Field(ge=0)
+    frame_stamp: float = Field(description="Camera timestamp of the frame, s.")
+    tracking: TrackingState
+    in_target_frame: bool = Field(description="False: no valid marker pose, p_target is absent.")
+    p_target: Vec3 | None = Field(None, description="Fingertip in the marker (target) frame, finger offset applied.")
+    rvec_target: Vec3 | None = Field(None, description="Finger direction (landmark 7 → 8) as the Rodrigues vector "
+                                                       "of the rotation taking the target z axis onto it.")
+    p_camera: Vec3 | None = Field(None, description="Fingertip in the camera frame, before the finger offset.")
+    confidence: float = Field(ge=0, le=1)
+    latency_s: float = Field(ge=0, description="Frame arrival to publication.")
+    user: str = Field(description="Finger calibration profile in use.")
+
+
+class MarkerStatus(Message):
+    """Retained: the target frame the vision service uses."""
+
+    camera: str
+    detected: bool = Field(description="Marker seen in the latest frame.")
+    valid: bool = Field(description="A target frame is in force (possibly held after the marker was hidden).")
+    X_camera_target_translation: Vec3 | None = None
+    X_camera_target_rvec: Vec3 | None = None
+    reprojection_px: float = Field(0.0, ge=0)
+    views_averaged: int = Field(0, ge=0)
+
+
+class CameraState(StrEnum):
+    starting = "starting"
+    streaming = "streaming"
+    stalled = "stalled"
+    disconnected = "disconnected"
+    ended = "ended"  # a recording reached its end
+
+
+class CameraStatus(Message):
+    """Retained: the camera behind a vision service."""
+
+    camera: str = Field(description="Serial number, or the recording's path.")
+    state: CameraState
+    detail: str = ""
+    fps: float = Field(0.0, ge=0)
+
+
+class PreviewImage(Message):
+    """Reduced-rate annotated view for the GUI (QoS 0): landmarks, marker axes, the path so far."""
+
+    frame_number: int = Field(ge=0)
+    width: int = Field(gt=0)
+    height: int = Field(gt=0)
+    jpeg_base64: str
+
+
+class HandPosition(Message):
+    """Teleoperation camera: the palm centre in that camera's frame (QoS 0)."""
+
+    camera: str
+    frame_number: int = Field(ge=0)
+    tracking: TrackingState
+    p_camera: Vec3 | None = None
+    latency_s: float = Field(ge=0)
+
+
+class CalibrationResult(Message):
+    """Outcome of a per-user finger calibration."""
+
+    user: str
+    ok: bool
+    reason: str = ""
+    offset_finger_mm: Vec3 | None = Field(None, description="Along the finger, across it, up.")
+    samples: int = Field(0, ge=0)
+    residual_mm: float = Field(0.0, ge=0)

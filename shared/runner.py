@@ -52,7 +52,11 @@ def run_service(settings_cls: type[ServiceSettings], build: Callable[[ServiceSet
     signal.signal(signal.SIGINT, request_stop)
 
     started = time.monotonic()
-    service.start()
+    try:
+        service.start()
+    except ConfigError as exc:
+        print(f"{settings_cls.service}: {exc}", file=sys.stderr)
+        return 2
     bus.start()
     log.info("%s: running in cell %s, broker %s:%s", settings_cls.service, settings.cell, settings.bus.host,
              settings.bus.port)

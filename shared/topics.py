@@ -78,8 +78,22 @@ MODE_COMMAND = Channel("command", m.ModeCommand, 1, False, ("fsm",),
 MODE_EVENT = Channel("event", m.ModeEvent, 1, False, MODE_SERVICES,
                      "A mode service's report that changes the FSM's sub-state.")
 
-CHANNELS: tuple[Channel, ...] = (STATUS, HEARTBEAT, ERROR, INTENT, FSM_STATE, FSM_RESULT, MODE_COMMAND, MODE_EVENT)
+FINGERTIP = Channel("fingertip", m.FingertipPose, 0, False, ("vision",),
+                    "The index fingertip in the marker frame at camera rate.")
+MARKER = Channel("marker", m.MarkerStatus, 1, True, ("vision",),
+                 "Retained target frame (marker pose) in use.")
+CAMERA = Channel("camera", m.CameraStatus, 1, True, ("vision", "vision_teleop"),
+                 "Retained state of the camera behind a vision service.")
+PREVIEW = Channel("preview", m.PreviewImage, 0, False, ("vision", "vision_teleop"),
+                  "Annotated camera view at a reduced rate, for the GUI.")
+HAND = Channel("hand", m.HandPosition, 0, False, ("vision_teleop",),
+               "The palm centre in the teleoperation camera's frame.")
+CALIBRATION = Channel("calibration", m.CalibrationResult, 1, False, ("vision",),
+                      "Result of a per-user finger calibration.")
+
+CHANNELS: tuple[Channel, ...] = (STATUS, HEARTBEAT, ERROR, INTENT, FSM_STATE, FSM_RESULT, MODE_COMMAND, MODE_EVENT,
+                                 FINGERTIP, MARKER, CAMERA, PREVIEW, HAND, CALIBRATION)
 
 # Broker accounts: one per service (the ACL lets each write only below nocode/v1/+/<account>/).
-SERVICES: tuple[str, ...] = ("fsm", "cli", "gui", "voice", "vision", "teaching", "teleop", "playback",
-                             "robot_bridge")
+SERVICES: tuple[str, ...] = ("fsm", "cli", "gui", "voice", "vision", "vision_teleop", "teaching", "teleop",
+                             "playback", "robot_bridge")

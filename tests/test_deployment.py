@@ -36,11 +36,18 @@ def is_entry_point(module: str) -> bool:
 
 def test_compose_file_is_valid():
     compose_config("config", "-q")
-    assert compose_config("--profile", "sim", "config", "--services").split() == ["broker", "fsm", "demo"]
+    # docker-compose 1.29 lists every service whatever the profile: read the profiles themselves
+    services = yaml.safe_load(compose_config("config"))["services"]
+    by_profile = {}
+    for name, service in services.items():
+        for profile in service.get("profiles", ["(always)"]):
+            by_profile.setdefault(profile, set()).add(name)
+    assert by_profile == {"(always)": {"broker", "fsm"}, "sim": {"vision", "vision_teleop", "demo"},
+                          "hardware": {"vision-live", "vision_teleop-live"}}
 
 
 def test_every_compose_command_is_a_real_entry_point_with_an_account():
-    resolved = yaml.safe_load(compose_config("--profile", "sim", "config"))
+    resolved = yaml.safe_load(compose_config("config"))
     for name, service in resolved["services"].items():
         if name == "broker":
             assert service["image"].startswith("eclipse-mosquitto:2")
@@ -52,17 +59,23 @@ def test_every_compose_command_is_a_real_entry_point_with_an_account():
             assert secret["target"].endswith(".password")
 
 
-def test_procfiles_start_real_modules_and_cover_compose():
-    compose_services = set(yaml.safe_load(COMPOSE.read_text())["services"])
+def procfile_modules(name: str) -> dict[str, str]:
+    entries = dict(line.split(":", 1) for line in (REPO_ROOT / name).read_text().splitlines()
+                   if line and not line.startswith("#"))
+    # a command may start with environment assignments (NAME=value python -m ...)
+    return {entry: module_of([w for w in command.split() if "=" not in w]) for entry, command in entries.items()}
+
+
+def test_procfiles_start_real_modules_and_run_every_compose_service():
+    compose = yaml.safe_load(COMPOSE.read_text())["services"]
+    compose_modules = {module_of(s["command"]) for n, s in compose.items() if n != "broker"}
     for procfile in ("Procfile", "Procfile.demo"):
-        entries = dict(line.split(":", 1) for line in (REPO_ROOT / procfile).read_text().splitlines()
-                       if line and not line.startswith("#"))
-        for name, command in entries.items():
-            assert is_entry_point(module_of(command.strip())), f"{procfile}: {name}"
-        assert set(entries) <= compose_services, f"{procfile} runs something docker-compose.yml lacks"
-    assert compose_services - {"demo"} <= set(dict(
-        line.split(":", 1) for line in (REPO_ROOT / "Procfile").read_text().splitlines()
-        if line and not line.startswith("#"))), "a compose service is missing from the Procfile"
+        modules = procfile_modules(procfile)
+        for entry, module in modules.items():
+            assert module == "shared.broker" or is_entry_point(module), f"{procfile}: {entry}"
+    assert compose_modules - {"services.cli.demo"} <= set(procfile_modules("Procfile").values()), \
+        "a compose service is missing from the Procfile (the path without Docker)"
+    assert compose_modules <= set(procfile_modules("Procfile.demo").values())
 
 
 def test_dockerfile_copies_what_services_import():

@@ -1,4 +1,4 @@
-"""The scripted demo session (make demo): drives the FSM through its modes as a user would.
+"""The scripted demo session (make demo): drives the suite as a user would, and shows what it sees.
 
 python -m services.cli.demo [--pace SECONDS]
 """
@@ -6,19 +6,21 @@ python -m services.cli.demo [--pace SECONDS]
 from __future__ import annotations
 
 import argparse
+import queue
 import sys
 import time
 
 from services.cli.client import IntentClient, NoAnswer
 from services.cli.config import CliSettings
 from services.cli.render import result_lines, state_line
-from shared.bus import BusError
+from shared import topics
+from shared.bus import Bus, BusError
 from shared.config import ConfigError, load_settings
+from shared.messages import CalibrationResult, CameraState, CameraStatus, FingertipPose, HandPosition
 
 SESSION = [
-    ("Enter teaching and point at things", ["teaching mode", "take point", "take point", "begin"]),
-    ("A mode change mid-recording is refused, with the way out", ["playback mode"]),
-    ("Finish the path, undo, ask for help, go home", ["end", "delete", "help", "home"]),
+    ("A mode change mid-recording is refused, with the way out", ["begin", "playback mode", "end"]),
+    ("Undo, ask for help, go home", ["delete", "help", "home"]),
     ("Teleoperation: lock the hand, switch to rotation, release", ["teleoperation mode", "lock", "switch",
                                                                    "unlock", "home"]),
     ("Playback: set parameters by voice, an out-of-range one is refused",
@@ -26,14 +28,81 @@ SESSION = [
 ]
 
 
+class Watcher:
+    """The vision side of the demo: camera state, calibration results and a sample of fingertip poses."""
+
+    def __init__(self, settings: CliSettings):
+        self.bus = Bus(settings.bus, settings.cell, "cli", persistent=False)
+        self.events: queue.Queue = queue.Queue()
+        for channel in (topics.CAMERA, topics.CALIBRATION, topics.FINGERTIP, topics.HAND):
+            self.bus.subscribe(channel, lambda msg, topic: self.events.put(msg))
+        self.bus.start(wait_s=15)
+
+    def wait(self, accept, timeout_s: float):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            try:
+                msg = self.events.get(timeout=max(deadline - time.monotonic(), 0.01))
+            except queue.Empty:
+                break
+            if accept(msg):
+                return msg
+        return None
+
+
+def fingertip_line(p: FingertipPose) -> str:
+    where = ("no target frame" if p.p_target is None else
+             "x {:6.1f}  y {:6.1f}  z {:5.1f} mm (marker frame)".format(*(1000 * v for v in p.p_target)))
+    return f"  frame {p.frame_number:4d}  {p.tracking.value:<9} {where}"
+
+
+def teaching_with_the_camera(client: IntentClient, watcher: Watcher, pace: float) -> None:
+    print("\n== Teaching camera: calibrate the fingertip on the marker, then follow it", flush=True)
+    streaming = watcher.wait(lambda m: isinstance(m, CameraStatus) and m.header.source == "vision"
+                             and m.state is CameraState.streaming, 30)
+    if streaming is None:
+        print("  (no teaching camera is streaming: skipped)")
+        return
+    for phrase in ("teaching mode", "calibrate"):
+        print(f"> {phrase}")
+        print("\n".join(result_lines(client.say(phrase))))
+    result = watcher.wait(lambda m: isinstance(m, CalibrationResult), 20)
+    if result is None:
+        print("  calibration: no result")
+    elif result.ok:
+        print("  calibration of {}: offset along/across/up {:.1f} / {:.1f} / {:.1f} mm over {} frames".format(
+            result.user, *result.offset_finger_mm, result.samples))
+    else:
+        print(f"  calibration failed: {result.reason}")
+    until, next_line = time.monotonic() + 12, 0.0
+    while time.monotonic() < until:
+        pose = watcher.wait(lambda m: isinstance(m, FingertipPose), 2)
+        if pose is None:
+            break
+        if time.monotonic() >= next_line:
+            print(fingertip_line(pose), flush=True)
+            next_line = time.monotonic() + 0.7
+    hand = watcher.wait(lambda m: isinstance(m, HandPosition) and m.p_camera is not None, 5)
+    if hand is not None:
+        print("  teleoperation camera: palm at x {:.0f} y {:.0f} z {:.0f} mm (camera frame)".format(
+            *(1000 * v for v in hand.p_camera)))
+    time.sleep(pace)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m services.cli.demo")
     parser.add_argument("--pace", type=float, default=0.8, help="seconds between commands")
+    parser.add_argument("--no-camera", action="store_true", help="skip the camera part of the session")
     args = parser.parse_args(argv)
     try:
         settings = load_settings(CliSettings)
+        watcher = None if args.no_camera else Watcher(settings)
         with IntentClient(settings.bus, settings.cell, timeout_s=15.0) as client:
             print("demo: FSM is", state_line(client.wait_state()), flush=True)
+            if watcher is not None:
+                teaching_with_the_camera(client, watcher, args.pace)
+            else:
+                print("\n".join(result_lines(client.say("teaching mode"))))
             for title, phrases in SESSION:
                 print(f"\n== {title}", flush=True)
                 for phrase in phrases:

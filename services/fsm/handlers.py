@@ -9,8 +9,9 @@ from services.fsm.config import FsmSettings
 from services.fsm.machine import Controller, NotAllowed
 from shared import topics
 from shared.bus import Bus
-from shared.commands import Command, Mode
-from shared.messages import CommandHelp, FsmState, Intent, IntentResult, ModeCommand, ModeEvent, Outcome
+from shared.commands import Command, Mode, ServiceEvent
+from shared.messages import (CalibrationResult, CommandHelp, FsmState, Intent, IntentResult, ModeCommand, ModeEvent,
+                             Outcome)
 from shared.vocabulary import Vocabulary, load_vocabulary
 
 log = logging.getLogger(__name__)
@@ -41,6 +42,7 @@ class FsmService:
     def start(self) -> None:
         self.bus.subscribe(topics.INTENT, self.on_intent)
         self.bus.subscribe(topics.MODE_EVENT, self.on_mode_event)
+        self.bus.subscribe(topics.CALIBRATION, self.on_calibration, publisher="vision")
         self._publish_state()
 
     def stop(self) -> None:
@@ -83,6 +85,13 @@ class FsmService:
             log.info("ignored service event: %s", exc.reason)
             return
         self._after_transition(before)
+
+    def on_calibration(self, result: CalibrationResult, topic: str) -> None:
+        """The vision service carries out `calibrate`; its result, good or bad, ends the calibrating state."""
+        if (self.controller.mode, self.controller.sub_state) == (Mode.teaching, "calibrating"):
+            before = (self.controller.mode, self.controller.sub_state)
+            self.controller.apply(ServiceEvent.calibration_finished)
+            self._after_transition(before)
 
     # ---- outputs -------------------------------------------------------------------------------------
 

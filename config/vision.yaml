@@ -1,0 +1,30 @@
+# The teaching camera (services/vision). Fields: services/vision/config.py
+source:
+  kind: recording            # live: a RealSense chosen by serial; recording: a .db3/.bag file
+  serial: ""                 # live: the D415 above the table ('' = the first camera found)
+  path: build/recordings/demo.db3
+  real_time: true
+  loop: false
+  color_size: [1280, 720]
+  depth_size: [848, 480]
+  fps: 30
+filters:
+  decimation: 2              # measured: whole-frame filtering 15-25 ms at 848x480, 6-8 ms after 2x decimation
+  spatial: false             # measured: smears the finger's depth toward the table by 3-5 mm (make bench-vision)
+  temporal: true
+  hole_filling: true
+marker:
+  dictionary: DICT_4X4_50
+  marker_id: 0
+  size_m: 0.10
+  hold_s: 10.0               # keep the averaged marker pose this long while the marker is hidden
+tracking:
+  max_predicted_frames: 6    # Kalman bridges dropouts up to 0.2 s at 30 FPS
+  smoothing_window: 5
+calibration:
+  reference_target: [0.0, 0.0, 0.0]   # fingertip held on the marker origin
+  duration_s: 1.0
+  user: default
+preview:
+  rate_hz: 5
+  width: 640

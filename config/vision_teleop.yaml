@@ -1,0 +1,12 @@
+# The teleoperation camera (services/vision_teleop), a D435 facing the user. Fields: services/vision_teleop/config.py
+source:
+  kind: recording
+  serial: ""
+  path: build/recordings/teleop.db3
+  real_time: true
+filters:
+  decimation: 2
+  spatial: false
+tracking:
+  max_predicted_frames: 3    # losing the hand stops the robot: bridge only the shortest dropouts
+  smoothing_window: 3

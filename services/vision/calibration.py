@@ -1,0 +1,94 @@
+"""Per-user finger calibration: the offset between the tracked point and the true fingertip, measured
+with the fingertip held on a known reference point, kept in the finger's own frame (along the finger,
+across it, up) so it holds whichever way the hand points. Profiles persist per user."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+Z_TARGET = np.array([0.0, 0.0, 1.0])
+
+
+def finger_frame(direction_target: np.ndarray | None) -> np.ndarray:
+    """R_target_finger: columns along the finger (in the table plane), across it, and the table normal."""
+    if direction_target is None:
+        return np.eye(3)
+    along = np.array([direction_target[0], direction_target[1], 0.0])
+    if np.linalg.norm(along) < 1e-6:
+        return np.eye(3)
+    along /= np.linalg.norm(along)
+    return np.column_stack([along, np.cross(Z_TARGET, along), Z_TARGET])
+
+
+class FingerProfile(BaseModel):
+    user: str
+    offset_finger_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    samples: int = 0
+    residual_mm: float = 0.0
+    created: float = Field(default_factory=time.time)
+
+    def apply(self, p_target: np.ndarray, direction_target: np.ndarray | None) -> np.ndarray:
+        return p_target + finger_frame(direction_target) @ np.asarray(self.offset_finger_m)
+
+
+class ProfileStore:
+    def __init__(self, folder: Path):
+        self.folder = folder
+
+    def path(self, user: str) -> Path:
+        return self.folder / f"{user}.json"
+
+    def load(self, user: str) -> FingerProfile:
+        path = self.path(user)
+        if not path.exists():
+            return FingerProfile(user=user)
+        return FingerProfile.model_validate_json(path.read_text())
+
+    def save(self, profile: FingerProfile) -> Path:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        path = self.path(profile.user)
+        tmp = path.with_suffix(".tmp")
+        with open(tmp, "w") as f:
+            f.write(profile.model_dump_json(indent=1))
+            f.flush()
+            os.fsync(f.fileno())
+        tmp.replace(path)  # atomic: a crash leaves the old profile or the new one, never half of one
+        return path
+
+
+class CalibrationFailed(RuntimeError):
+    pass
+
+
+@dataclass
+class Calibrator:
+    """Collects raw (uncalibrated) fingertip points while the user holds the fingertip on the reference."""
+
+    user: str
+    reference_target: np.ndarray
+    min_samples: int
+    max_distance_m: float = 0.03
+    offsets: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, p_target_raw: np.ndarray, direction_target: np.ndarray | None) -> None:
+        if np.linalg.norm(p_target_raw - self.reference_target) > self.max_distance_m:
+            return  # the finger is not (yet) on the reference
+        R_target_finger = finger_frame(direction_target)
+        self.offsets.append(R_target_finger.T @ (self.reference_target - p_target_raw))
+
+    def finish(self) -> FingerProfile:
+        if len(self.offsets) < self.min_samples:
+            raise CalibrationFailed(f"only {len(self.offsets)} tracked frames with the fingertip on the reference "
+                                    f"(need {self.min_samples}): hold the fingertip on the marker origin")
+        offsets = np.array(self.offsets)
+        mean = np.median(offsets, axis=0)  # robust to the first frames, while the smoothing settles
+        residual = float(np.sqrt(np.mean(np.sum((offsets - mean) ** 2, axis=1))) * 1000)
+        return FingerProfile(user=self.user, offset_finger_m=tuple(mean.round(6)), samples=len(offsets),
+                             residual_mm=round(residual, 3))

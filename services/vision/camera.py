@@ -1,0 +1,155 @@
+"""Camera sources. One code path for a live RealSense and a recording: rs.pipeline, post-processing,
+alignment of depth to colour. Intrinsics, depth scale and extrinsics always come from the device/file."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import pyrealsense2 as rs
+
+from services.vision.config import FilterConfig, SourceConfig, SourceKind
+from services.vision.geometry import Intrinsics
+
+
+class CameraError(RuntimeError):
+    """The camera or recording cannot be used (missing, corrupt, unplugged); the message says which."""
+
+
+class CameraStalled(CameraError):
+    """No frame within the timeout."""
+
+
+@dataclass
+class Frame:
+    number: int
+    stamp_s: float  # camera timestamp
+    received_s: float  # time.perf_counter() when the frameset arrived, for latency
+    color: np.ndarray  # RGB, H x W x 3
+    depth: np.ndarray  # uint16, aligned to colour, 0 = no data
+    depth_scale: float  # metres per depth unit
+    filter_s: float = 0.0  # post-processing + alignment time
+
+    def depth_m(self, u: int, v: int) -> float:
+        return float(self.depth[v, u]) * self.depth_scale
+
+
+class CameraSource(Protocol):
+    intrinsics: Intrinsics  # of the colour stream, which depth is aligned to
+    description: str
+
+    def open(self) -> None: ...
+
+    def frames(self) -> Iterator[Frame]:
+        """Frames until the end of a recording; raises CameraError when the camera fails."""
+
+    def close(self) -> None: ...
+
+
+def _intrinsics(profile: rs.video_stream_profile) -> Intrinsics:
+    i = profile.get_intrinsics()
+    return Intrinsics(i.width, i.height, i.fx, i.fy, i.ppx, i.ppy)
+
+
+class DepthPostProcessing:
+    def __init__(self, cfg: FilterConfig):
+        self.blocks = []
+        if cfg.decimation > 1:
+            decimation = rs.decimation_filter()
+            decimation.set_option(rs.option.filter_magnitude, cfg.decimation)
+            self.blocks.append(decimation)
+        if cfg.spatial or cfg.temporal:
+            self.blocks.append(rs.disparity_transform(True))
+            if cfg.spatial:
+                self.blocks.append(rs.spatial_filter())
+            if cfg.temporal:
+                self.blocks.append(rs.temporal_filter())
+            self.blocks.append(rs.disparity_transform(False))
+        if cfg.hole_filling:
+            self.blocks.append(rs.hole_filling_filter())
+
+    def process(self, frames: rs.frame) -> rs.frameset:
+        """Filters the depth inside a frameset; the colour frame passes through untouched."""
+        for block in self.blocks:
+            frames = block.process(frames)
+        return frames.as_frameset()
+
+
+class RealSenseSource:
+    def __init__(self, source: SourceConfig, filters: FilterConfig):
+        self.cfg = source
+        self.filters = filters
+        self.pipeline: rs.pipeline | None = None
+        self.intrinsics: Intrinsics | None = None
+        self.description = (f"recording {source.path}" if source.kind is SourceKind.recording
+                            else f"RealSense {source.serial or '(first found)'}")
+
+    def open(self) -> None:
+        config = rs.config()
+        if self.cfg.kind is SourceKind.recording:
+            path = self.cfg.path
+            if not path.is_file():
+                raise CameraError(f"recording {path} does not exist")
+            config.enable_device_from_file(str(path), repeat_playback=self.cfg.loop)
+        else:
+            if self.cfg.serial:
+                config.enable_device(self.cfg.serial)
+            config.enable_stream(rs.stream.color, *self.cfg.color_size, rs.format.rgb8, self.cfg.fps)
+            config.enable_stream(rs.stream.depth, *self.cfg.depth_size, rs.format.z16, self.cfg.fps)
+        pipeline = rs.pipeline()
+        try:
+            profile = pipeline.start(config)
+        except RuntimeError as exc:
+            raise CameraError(f"cannot open {self.description}: {exc}") from None
+        device = profile.get_device()
+        if self.cfg.kind is SourceKind.recording:
+            device.as_playback().set_real_time(self.cfg.real_time)
+        try:
+            color = profile.get_stream(rs.stream.color).as_video_stream_profile()
+            profile.get_stream(rs.stream.depth)
+        except RuntimeError:
+            pipeline.stop()
+            raise CameraError(f"{self.description} has no colour and depth streams") from None
+        self.intrinsics = _intrinsics(color)
+        self.depth_scale = device.first_depth_sensor().get_depth_scale()
+        self.serial = device.get_info(rs.camera_info.serial_number)
+        self.pipeline = pipeline
+        self.playback = device.as_playback() if self.cfg.kind is SourceKind.recording else None
+        self.post = DepthPostProcessing(self.filters)
+        self.align = rs.align(rs.stream.color)
+
+    def frames(self) -> Iterator[Frame]:
+        if self.pipeline is None:
+            self.open()
+        timeout_ms = int(self.cfg.timeout_s * 1000)
+        while True:
+            try:
+                ok, frameset = self.pipeline.try_wait_for_frames(timeout_ms)
+            except RuntimeError as exc:
+                raise CameraError(f"{self.description}: {exc}") from None
+            if not ok:
+                if self.playback is not None and self.playback.current_status() == rs.playback_status.stopped:
+                    return  # end of the recording
+                raise CameraStalled(f"{self.description}: no frame for {self.cfg.timeout_s:g} s")
+            received = time.perf_counter()
+            yield self._frame(frameset, received)
+
+    def _frame(self, frameset: rs.composite_frame, received: float) -> Frame:
+        color = frameset.get_color_frame()
+        t0 = time.perf_counter()
+        aligned = self.align.process(self.post.process(frameset)).get_depth_frame()
+        filter_s = time.perf_counter() - t0
+        return Frame(number=color.get_frame_number(), stamp_s=color.get_timestamp() / 1000.0, received_s=received,
+                     color=np.asanyarray(color.get_data()), depth=np.asanyarray(aligned.get_data()),
+                     depth_scale=self.depth_scale, filter_s=filter_s)
+
+    def close(self) -> None:
+        if self.pipeline is not None:
+            try:
+                self.pipeline.stop()
+            except RuntimeError:
+                pass
+            self.pipeline = None

@@ -1,0 +1,53 @@
+"""Pinhole camera geometry and rigid transforms (scipy's RigidTransform), in monogram notation:
+X_a_b is the pose of frame b in frame a, p_a a point in frame a, and X_a_c = X_a_b * X_b_c.
+Units: metres, radians; pixels only at the image edge."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import RigidTransform, Rotation
+
+Transform = RigidTransform
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @property
+    def K(self) -> np.ndarray:
+        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
+
+    def deproject(self, u: float, v: float, z: float) -> np.ndarray:
+        """Pixel (u, v) at depth z (m, along the optical axis) → point in the camera frame."""
+        return np.array([(u - self.cx) / self.fx * z, (v - self.cy) / self.fy * z, z])
+
+    def project(self, p_camera: np.ndarray) -> np.ndarray:
+        p = np.atleast_2d(p_camera)
+        return np.column_stack([self.fx * p[:, 0] / p[:, 2] + self.cx, self.fy * p[:, 1] / p[:, 2] + self.cy])
+
+    def scaled(self, factor: float) -> Intrinsics:
+        return Intrinsics(round(self.width * factor), round(self.height * factor), self.fx * factor,
+                          self.fy * factor, (self.cx + 0.5) * factor - 0.5, (self.cy + 0.5) * factor - 0.5)
+
+
+def pose(translation, rotvec=(0.0, 0.0, 0.0)) -> Transform:
+    return RigidTransform.from_components(np.asarray(translation, float), Rotation.from_rotvec(rotvec))
+
+
+def from_rvec_tvec(rvec, tvec) -> Transform:
+    """OpenCV's (rvec, tvec) of an object in the camera: X_camera_object."""
+    return pose(np.ravel(tvec), np.ravel(rvec))
+
+
+def rotation_between(a: np.ndarray, b: np.ndarray) -> Rotation:
+    """Smallest rotation taking direction a onto direction b."""
+    rot, _ = Rotation.align_vectors(np.atleast_2d(b), np.atleast_2d(a))
+    return rot

@@ -1,0 +1,214 @@
+"""The vision service: camera frames in a worker thread → fingertip, marker, camera status, preview and
+calibration results on the bus. The FSM's forwarded `calibrate` starts a per-user finger calibration."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from services.vision.calibration import CalibrationFailed, Calibrator, ProfileStore
+from services.vision.camera import CameraError, CameraSource, RealSenseSource
+from services.vision.config import SourceKind, VisionSettings
+from services.vision.filters import Tracking
+from services.vision.pipeline import FingertipObservation, FingertipPipeline
+from services.vision.preview import PreviewRenderer
+from services.vision.tracker import HandTracker, MediaPipeHandTracker, TrackerError
+from shared import topics
+from shared.bus import Bus
+from shared.commands import Command, Mode
+from shared.config import ConfigError
+from shared.messages import (CalibrationResult, CameraState, CameraStatus, FingertipPose, MarkerStatus, ModeCommand,
+                             PreviewImage, TrackingState)
+
+log = logging.getLogger(__name__)
+
+
+def vec(a) -> tuple[float, float, float] | None:
+    return None if a is None else tuple(float(x) for x in a)
+
+
+def check_source(settings: VisionSettings) -> None:
+    """Fail at start, clearly, on what can be checked without the camera."""
+    if settings.source.kind is SourceKind.recording and not settings.source.path.is_file():
+        raise ConfigError(f"source.path: recording {settings.source.path} does not exist "
+                          "(make demo generates build/recordings/demo.db3; or record one with services.vision.record)")
+    if not settings.tracking.model_path.is_file():
+        raise ConfigError(f"tracking.model_path: {settings.tracking.model_path} not found: run `make setup`")
+    if settings.source.kind is SourceKind.recording:
+        probe = RealSenseSource(settings.source, settings.filters)
+        try:
+            probe.open()  # a corrupt file is a configuration error, not a camera to wait for
+        except CameraError as exc:
+            raise ConfigError(f"source.path: {exc}") from None
+        finally:
+            probe.close()
+
+
+class CameraLoop:
+    """Opens a source, feeds each frame to `on_frame`, reports the camera's state, reopens it after a fault."""
+
+    def __init__(self, make_source: Callable[[], CameraSource], retry_s: float, report: Callable[..., None],
+                 on_frame: Callable, on_open: Callable[[CameraSource], None]):
+        self.make_source, self.retry_s, self.report = make_source, retry_s, report
+        self.on_frame, self.on_open = on_frame, on_open
+        self.stopping = threading.Event()
+        self.thread = threading.Thread(target=self._run, name="camera", daemon=True)
+
+    def start(self) -> None:
+        self.thread.start()
+
+    def stop(self) -> None:
+        self.stopping.set()
+        self.thread.join(10)
+
+    def _run(self) -> None:
+        while not self.stopping.is_set():
+            source = self.make_source()
+            try:
+                self.report(CameraState.starting, source.description)
+                source.open()
+                self.on_open(source)
+                self.report(CameraState.streaming, source.description)
+                for frame in source.frames():
+                    if self.stopping.is_set():
+                        return
+                    self.on_frame(source, frame)
+                self.report(CameraState.ended, f"{source.description}: end of the recording")
+                return
+            except CameraError as exc:
+                log.warning("%s; retrying in %g s", exc, self.retry_s)
+                self.report(CameraState.stalled if "no frame" in str(exc) else CameraState.disconnected, str(exc))
+            finally:
+                source.close()
+            self.stopping.wait(self.retry_s)
+
+
+class VisionService:
+    def __init__(self, settings: VisionSettings, bus: Bus, make_source: Callable[[], CameraSource] | None = None,
+                 make_tracker: Callable[[], HandTracker] | None = None):
+        check_source(settings)
+        self.settings = settings
+        self.bus = bus
+        self.store = ProfileStore(settings.calibration.profiles_dir)
+        self.profile = self.store.load(settings.calibration.user)
+        self.make_tracker = make_tracker or (lambda: MediaPipeHandTracker(
+            settings.tracking.model_path, settings.tracking.min_detection_confidence,
+            settings.tracking.min_tracking_confidence))
+        self.loop = CameraLoop(make_source or (lambda: RealSenseSource(settings.source, settings.filters)),
+                               settings.source.retry_s, self._report_camera, self._on_frame, self._on_open)
+        self.pipeline: FingertipPipeline | None = None
+        self.preview: PreviewRenderer | None = None
+        self.camera_id = ""
+        self._calibrator: Calibrator | None = None
+        self._calibration_ends: float | None = None
+        self._lock = threading.Lock()
+        self._last_preview = 0.0
+        self._last_marker: tuple | None = None
+        self._last_marker_at = 0.0
+        self._tracker: HandTracker | None = None
+
+    def start(self) -> None:
+        try:
+            self._tracker = self.make_tracker()
+        except TrackerError as exc:
+            raise ConfigError(str(exc)) from None
+        self.bus.subscribe(topics.MODE_COMMAND, self.on_mode_command, publisher="fsm")
+        self.loop.start()
+
+    def stop(self) -> None:
+        self.loop.stop()
+        if self._tracker is not None:
+            self._tracker.close()
+
+    # ---- commands ------------------------------------------------------------------------------------
+
+    def on_mode_command(self, command: ModeCommand, topic: str) -> None:
+        if command.mode is Mode.teaching and command.command is Command.calibrate:
+            user = str(command.slots.get("name") or self.settings.calibration.user)
+            self.begin_calibration(user)
+
+    def begin_calibration(self, user: str) -> None:
+        cfg = self.settings.calibration
+        with self._lock:
+            self._calibrator = Calibrator(user, np.asarray(cfg.reference_target), cfg.min_samples, cfg.max_distance_m)
+            self._calibration_ends = None  # set from the next frame's camera time
+        log.info("calibrating the fingertip of %s", user)
+
+    def _calibrate(self, obs: FingertipObservation) -> None:
+        with self._lock:
+            cal = self._calibrator
+            if cal is None:
+                return
+            if self._calibration_ends is None:
+                self._calibration_ends = obs.stamp_s + self.settings.calibration.duration_s
+            if obs.tracking is Tracking.tracked and obs.p_target_raw is not None:
+                cal.add(obs.p_target_raw, obs.direction_target)
+            elapsed_enough = obs.stamp_s >= self._calibration_ends
+            # a slow machine drops frames: keep collecting (up to 5x the duration) until there are enough
+            gave_up = obs.stamp_s >= self._calibration_ends + 4 * self.settings.calibration.duration_s
+            if not (elapsed_enough and len(cal.offsets) >= cal.min_samples) and not gave_up:
+                return
+            self._calibrator = None
+        try:
+            profile = cal.finish()
+        except CalibrationFailed as exc:
+            self.bus.publish(topics.CALIBRATION, CalibrationResult(user=cal.user, ok=False, reason=str(exc),
+                                                                   samples=len(cal.offsets)))
+            return
+        self.store.save(profile)
+        self.profile = profile
+        self.pipeline.profile = profile
+        self.bus.publish(topics.CALIBRATION, CalibrationResult(
+            user=profile.user, ok=True, offset_finger_mm=tuple(1000 * v for v in profile.offset_finger_m),
+            samples=profile.samples, residual_mm=profile.residual_mm))
+
+    # ---- frames (camera thread) ----------------------------------------------------------------------
+
+    def _on_open(self, source: CameraSource) -> None:
+        # a fresh pipeline: nothing predicted from before a fault is passed off as fresh
+        self.camera_id = getattr(source, "serial", "") or source.description
+        self.pipeline = FingertipPipeline(source.intrinsics, self._tracker, self.settings.marker,
+                                          self.settings.tracking, self.profile)
+        p = self.settings.preview
+        self.preview = PreviewRenderer(source.intrinsics, p.width, p.jpeg_quality, self.settings.marker.size_m)
+
+    def _on_frame(self, source: CameraSource, frame) -> None:
+        obs = self.pipeline.process(frame)
+        self._calibrate(obs)
+        self.bus.publish(topics.FINGERTIP, FingertipPose(
+            camera=self.camera_id, frame_number=frame.number, frame_stamp=frame.stamp_s,
+            tracking=TrackingState(obs.tracking.value), in_target_frame=obs.p_target is not None,
+            p_target=vec(obs.p_target), rvec_target=vec(obs.rvec_target), p_camera=vec(obs.p_camera),
+            confidence=min(max(obs.confidence, 0.0), 1.0), latency_s=max(time.perf_counter() - frame.received_s, 0.0),
+            user=self.profile.user))
+        self._publish_marker(obs)
+        self.preview.remember(obs)
+        rate = self.settings.preview.rate_hz
+        now = time.monotonic()
+        if rate > 0 and now - self._last_preview >= 1 / rate:
+            self._last_preview = now
+            jpeg, w, h = self.preview.render(frame.color, obs)
+            self.bus.publish(topics.PREVIEW, PreviewImage(frame_number=frame.number, width=w, height=h,
+                                                          jpeg_base64=jpeg))
+
+    def _publish_marker(self, obs: FingertipObservation) -> None:
+        m = obs.marker
+        key = (m.detected, m.X_camera_target is not None)
+        now = time.monotonic()
+        if key == self._last_marker and now - self._last_marker_at < 1.0:
+            return
+        self._last_marker, self._last_marker_at = key, now
+        X = m.X_camera_target
+        self.bus.publish(topics.MARKER, MarkerStatus(
+            camera=self.camera_id, detected=m.detected, valid=X is not None,
+            X_camera_target_translation=None if X is None else vec(X.translation),
+            X_camera_target_rvec=None if X is None else vec(X.rotation.as_rotvec()),
+            reprojection_px=m.reprojection_px, views_averaged=m.views))
+
+    def _report_camera(self, state: CameraState, detail: str) -> None:
+        self.bus.publish(topics.CAMERA, CameraStatus(camera=self.camera_id or detail, state=state, detail=detail,
+                                                     fps=float(self.settings.source.fps)))

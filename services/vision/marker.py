@@ -1,0 +1,128 @@
+"""The target frame: an ArUco marker's pose in the camera (solvePnP, IPPE_SQUARE), averaged while the
+camera is static, held for a short while when the marker is hidden (e.g. by the hand), then dropped."""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from services.vision.config import MarkerConfig
+from services.vision.geometry import Intrinsics, Transform, from_rvec_tvec, pose
+
+MOVED_M = 0.005  # a view this far from the average is an outlier, or the camera (or marker) moved
+MOVED_RAD = np.deg2rad(1.0)
+MOVED_VIEWS = 10  # this many consistent views away from the average: the camera did move
+MAX_REPROJECTION_PX = 2.0  # worse views (e.g. a corner half hidden by the hand) are not used
+SETTLED_EVERY = 10  # once the average is full, the static camera is re-checked every this many frames
+
+
+@dataclass(frozen=True)
+class MarkerObservation:
+    detected: bool  # seen at the latest check (every frame until the average settles)
+    X_camera_target: Transform | None  # the averaged pose in force, None without a valid target frame
+    reprojection_px: float
+    views: int
+
+
+class MarkerEstimator:
+    def __init__(self, cfg: MarkerConfig, intrinsics: Intrinsics):
+        self.cfg = cfg
+        self.K = intrinsics.K
+        self.size = (intrinsics.width, intrinsics.height)
+        dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, cfg.dictionary))
+        params = cv2.aruco.DetectorParameters()
+        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        self.detector = cv2.aruco.ArucoDetector(dictionary, params)
+        half = cfg.size_m / 2
+        # marker frame: x right, y up, z out of the table; corners in ArUco order (TL, TR, BR, BL)
+        self.object_points = np.array([[-half, half, 0], [half, half, 0], [half, -half, 0], [-half, -half, 0]])
+        self.views: deque[Transform] = deque(maxlen=cfg.average_views)
+        self.last_seen_s: float | None = None
+        self.roi: tuple[int, int, int, int] | None = None
+        self._average: Transform | None = None
+        self._moved: list[Transform] = []
+        self._frames_lost = 0
+        self._frame = 0
+        self._last_error = 0.0
+
+    @property
+    def settled(self) -> bool:
+        return len(self.views) >= self.cfg.average_views
+
+    def update(self, rgb: np.ndarray, stamp_s: float) -> MarkerObservation:
+        self._frame += 1
+        if self.settled and self._frame % SETTLED_EVERY and self.last_seen_s is not None \
+                and stamp_s - self.last_seen_s < 1.0:
+            # static camera, pose well averaged and recently confirmed: nothing new to learn this frame
+            return MarkerObservation(True, self.target_pose(stamp_s), self._last_error, len(self.views))
+        corners, error = self._detect(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY))
+        if corners is not None:
+            ok, rvec, tvec = cv2.solvePnP(self.object_points, corners, self.K, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+            if ok:
+                projected, _ = cv2.projectPoints(self.object_points, rvec, tvec, self.K, None)
+                error = float(np.sqrt(np.mean(np.sum((projected.reshape(4, 2) - corners) ** 2, axis=1))))
+                if error <= MAX_REPROJECTION_PX and self._add_view(from_rvec_tvec(rvec, tvec)):
+                    self.last_seen_s = stamp_s
+        self._last_error = error
+        return MarkerObservation(corners is not None, self.target_pose(stamp_s), error, len(self.views))
+
+    def target_pose(self, stamp_s: float) -> Transform | None:
+        if self.last_seen_s is None or stamp_s - self.last_seen_s > self.cfg.hold_s:
+            return None
+        return self._average
+
+    def _detect(self, gray: np.ndarray):
+        """Search near the last corners (cheap); the whole image every few frames while it is lost."""
+        if self.roi is not None:
+            x0, y0, x1, y1 = self.roi
+            found = self._find(gray[y0:y1, x0:x1])
+            if found is not None:
+                return self._keep_roi(found + [x0, y0]), 0.0
+        self._frames_lost += 1
+        if self.roi is None or self._frames_lost % 5 == 1:
+            found = self._find(gray)
+            if found is not None:
+                return self._keep_roi(found), 0.0
+        return None, 0.0
+
+    def _find(self, gray: np.ndarray):
+        corners, ids, _ = self.detector.detectMarkers(gray)
+        if ids is None:
+            return None
+        for c, i in zip(corners, ids.ravel()):
+            if i == self.cfg.marker_id:
+                return c.reshape(4, 2).astype(np.float64)
+        return None
+
+    def _keep_roi(self, corners: np.ndarray) -> np.ndarray:
+        self._frames_lost = 0
+        margin = max(30.0, 0.5 * np.ptp(corners[:, 0]))
+        x0, y0 = np.maximum(corners.min(0) - margin, 0).astype(int)
+        x1, y1 = np.minimum(corners.max(0) + margin, self.size).astype(int)
+        self.roi = (x0, y0, x1, y1)
+        return corners
+
+    @staticmethod
+    def _close(a: Transform, b: Transform) -> bool:
+        delta = a.inv() * b
+        return np.linalg.norm(delta.translation) <= MOVED_M and delta.rotation.magnitude() <= MOVED_RAD
+
+    def _add_view(self, X_camera_target: Transform) -> bool:
+        """Average consistent views; True if this view is part of the pose now in force."""
+        if self._average is not None and not self._close(self._average, X_camera_target):
+            # an outlier, unless enough consistent views say the camera really moved
+            self._moved = [v for v in self._moved if self._close(v, X_camera_target)] + [X_camera_target]
+            if len(self._moved) < MOVED_VIEWS:
+                return False
+            self.views.clear()
+            self.views.extend(self._moved)
+        self._moved = []
+        self.views.append(X_camera_target)
+        translations = np.array([v.translation for v in self.views])
+        rotations = Rotation.concatenate([v.rotation for v in self.views])
+        self._average = pose(translations.mean(axis=0), rotations.mean().as_rotvec())
+        return True

@@ -1,0 +1,54 @@
+"""The annotated preview image for the GUI: landmarks, marker axes, the fingertip's path so far."""
+
+from __future__ import annotations
+
+import base64
+from collections import deque
+
+import cv2
+import numpy as np
+
+from services.vision.geometry import Intrinsics
+from services.vision.pipeline import FingertipObservation
+from services.vision.tracker import HandLandmarks
+
+HAND_LINKS = [(0, 1), (1, 2), (2, 3), (3, 4), (0, 5), (5, 6), (6, 7), (7, 8), (5, 9), (9, 10), (10, 11),
+              (11, 12), (9, 13), (13, 14), (14, 15), (15, 16), (13, 17), (17, 18), (18, 19), (19, 20), (0, 17)]
+
+
+def draw_hand(bgr: np.ndarray, hand: HandLandmarks | None) -> None:
+    if hand is None:
+        return
+    pts = hand.pixels.astype(int)
+    for a, b in HAND_LINKS:
+        cv2.line(bgr, tuple(pts[a]), tuple(pts[b]), (80, 220, 80), 2)
+    cv2.circle(bgr, tuple(pts[8]), 6, (0, 0, 255), -1)
+
+
+class PreviewRenderer:
+    def __init__(self, intrinsics: Intrinsics, width: int, quality: int, marker_size_m: float):
+        self.intrinsics = intrinsics
+        self.width = width
+        self.quality = quality
+        self.axis_m = marker_size_m
+        self.path_target: deque[np.ndarray] = deque(maxlen=600)
+
+    def remember(self, obs: FingertipObservation) -> None:
+        if obs.p_target is not None:
+            self.path_target.append(obs.p_target)
+
+    def render(self, rgb: np.ndarray, obs: FingertipObservation) -> tuple[str, int, int]:
+        bgr = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+        X = obs.marker.X_camera_target
+        if X is not None:
+            cv2.drawFrameAxes(bgr, self.intrinsics.K, None, X.rotation.as_rotvec(), X.translation, self.axis_m, 2)
+            if len(self.path_target) > 1:
+                px = self.intrinsics.project(X.apply(np.array(self.path_target)))
+                cv2.polylines(bgr, [px.astype(np.int32)], False, (255, 160, 0), 2)
+        draw_hand(bgr, obs.landmarks)
+        cv2.putText(bgr, f"{obs.tracking.value}  frame {obs.frame_number}", (20, 40), cv2.FONT_HERSHEY_SIMPLEX,
+                    1.0, (255, 255, 255), 2)
+        scale = self.width / bgr.shape[1]
+        small = cv2.resize(bgr, (self.width, round(bgr.shape[0] * scale)), interpolation=cv2.INTER_AREA)
+        ok, jpeg = cv2.imencode(".jpg", small, [cv2.IMWRITE_JPEG_QUALITY, self.quality])
+        return base64.b64encode(jpeg.tobytes()).decode(), small.shape[1], small.shape[0]

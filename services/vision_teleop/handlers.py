@@ -1,0 +1,54 @@
+"""Palm centre at camera rate on `vision_teleop/hand`; tracking lost is said at once (the teleop service
+stops the robot on it)."""
+
+from __future__ import annotations
+
+import time
+
+from services.vision.camera import RealSenseSource
+from services.vision.handlers import CameraLoop, check_source, vec
+from services.vision.pipeline import PalmPipeline
+from services.vision.tracker import MediaPipeHandTracker, TrackerError
+from services.vision_teleop.config import VisionTeleopSettings
+from shared import topics
+from shared.bus import Bus
+from shared.config import ConfigError
+from shared.messages import CameraState, CameraStatus, HandPosition, TrackingState
+
+
+class VisionTeleopService:
+    def __init__(self, settings: VisionTeleopSettings, bus: Bus):
+        check_source(settings)
+        self.settings, self.bus = settings, bus
+        self.loop = CameraLoop(lambda: RealSenseSource(settings.source, settings.filters), settings.source.retry_s,
+                               self._report, self._on_frame, self._on_open)
+        self.camera_id = ""
+        self.pipeline: PalmPipeline | None = None
+        self.tracker = None
+
+    def start(self) -> None:
+        t = self.settings.tracking
+        try:
+            self.tracker = MediaPipeHandTracker(t.model_path, t.min_detection_confidence, t.min_tracking_confidence)
+        except TrackerError as exc:
+            raise ConfigError(str(exc)) from None
+        self.loop.start()
+
+    def stop(self) -> None:
+        self.loop.stop()
+        if self.tracker is not None:
+            self.tracker.close()
+
+    def _on_open(self, source) -> None:
+        self.camera_id = getattr(source, "serial", "") or source.description
+        self.pipeline = PalmPipeline(source.intrinsics, self.tracker, self.settings.tracking)
+
+    def _on_frame(self, source, frame) -> None:
+        tracking, p_camera, _ = self.pipeline.process(frame)
+        self.bus.publish(topics.HAND, HandPosition(
+            camera=self.camera_id, frame_number=frame.number, tracking=TrackingState(tracking.value),
+            p_camera=vec(p_camera), latency_s=max(time.perf_counter() - frame.received_s, 0.0)))
+
+    def _report(self, state: CameraState, detail: str) -> None:
+        self.bus.publish(topics.CAMERA, CameraStatus(camera=self.camera_id or detail, state=state, detail=detail,
+                                                     fps=float(self.settings.source.fps)))

@@ -1,0 +1,111 @@
+"""The vision pipeline on recordings played through the real RealSense SDK path (post-processing,
+alignment) and the real MediaPipe model, against the recordings' ground truth."""
+
+import numpy as np
+import pytest
+
+from services.vision.calibration import Calibrator, FingerProfile
+from services.vision.camera import CameraError, RealSenseSource
+from services.vision.config import FilterConfig, MarkerConfig, SourceConfig, TrackingConfig
+from services.vision.filters import Tracking
+from services.vision.marker import SETTLED_EVERY
+from services.vision.pipeline import FingertipPipeline
+from services.vision.tracker import MediaPipeHandTracker
+from tests.vision_support import LONG_DROPOUT, SHORT_DROPOUT, error_mm, fault_scenario, make
+
+MARKER = MarkerConfig(hold_s=2.0)  # the recording covers the marker for 2.5 s
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    return make(tmp_path_factory.mktemp("vision") / "faults.db3", fault_scenario())
+
+
+@pytest.fixture(scope="module")
+def observations(recording):
+    """Every frame of the recording through the pipeline, calibrating on the calibration segment."""
+    source = RealSenseSource(SourceConfig(path=recording.path, real_time=False), FilterConfig())
+    source.open()
+    tracker = MediaPipeHandTracker(TrackingConfig().model_path)
+    pipeline = FingertipPipeline(source.intrinsics, tracker, MARKER, TrackingConfig(), FingerProfile(user="t"))
+    calibrator = Calibrator("t", np.zeros(3), 10)
+    out = []
+    for frame in source.frames():
+        obs = pipeline.process(frame)
+        label = recording.frame(frame.number)["label"]
+        if label == "calibrate" and obs.tracking is Tracking.tracked and obs.p_target_raw is not None:
+            calibrator.add(obs.p_target_raw, obs.direction_target)
+        if label == "approach" and pipeline.profile.samples == 0:
+            pipeline.profile = calibrator.finish()
+        out.append((label, obs))
+    source.close()
+    tracker.close()
+    return out
+
+
+def segment(observations, label):
+    return [obs for lab, obs in observations if lab == label]
+
+
+def test_every_frame_arrives_in_order(recording, observations):
+    assert [obs.frame_number for _, obs in observations] == list(range(1, len(recording.labels()) + 1))
+
+
+def test_detection_holds_from_the_second_frame_of_each_hold(observations):
+    for label in ("calibrate", "T5", "T5 again", "T4"):
+        frames = segment(observations, label)
+        assert all(obs.tracking is Tracking.tracked for obs in frames[1:]), label
+
+
+def test_points_in_the_marker_frame_match_the_truth_after_calibration(recording, observations):
+    for label in ("T5", "T5 again", "T4"):
+        settled = [obs for obs in segment(observations, label)][6:]
+        truth = recording.truth["frames"][settled[0].frame_number - 1]["p_target"]
+        errors = [error_mm(obs.p_target, truth) for obs in settled]
+        assert max(errors) < 4.0, f"{label}: {np.round(errors, 1)}"
+        assert np.std([obs.p_target for obs in settled], axis=0).max() < 0.0005, "static jitter above 0.5 mm"
+
+
+def test_finger_direction_follows_the_finger(recording, observations):
+    settled = segment(observations, "T5")[6:]
+    truth_dir = np.array(recording.truth["frames"][settled[0].frame_number - 1]["finger_dir_target"])
+    for obs in settled:
+        cos = np.dot(obs.direction_target[:2], truth_dir[:2]) / np.linalg.norm(obs.direction_target[:2])
+        assert cos > np.cos(np.deg2rad(10))
+        assert obs.rvec_target is not None
+
+
+def test_short_dropout_is_bridged_and_flagged(observations):
+    bridged = segment(observations, "short dropout")
+    assert len(bridged) == SHORT_DROPOUT
+    assert all(obs.tracking is Tracking.predicted and obs.p_target is not None for obs in bridged)
+    assert segment(observations, "T5 again")[1].tracking is Tracking.tracked
+
+
+def test_long_dropout_reports_lost_and_the_hand_is_reacquired(observations):
+    gap = segment(observations, "long dropout")
+    assert len(gap) == LONG_DROPOUT
+    limit = TrackingConfig().max_predicted_frames
+    assert all(obs.tracking is Tracking.predicted for obs in gap[:limit])
+    assert all(obs.tracking is Tracking.lost and obs.p_target is None for obs in gap[limit:])
+    assert segment(observations, "T4")[1].tracking is Tracking.tracked
+
+
+def test_covered_marker_leaves_no_target_frame_after_the_hold(observations):
+    covered = segment(observations, "marker covered")
+    hold_frames = int(MARKER.hold_s * 30)
+    # the hold runs from the last confirmed sighting: a settled pose is re-checked every SETTLED_EVERY frames
+    assert all(obs.p_target is not None for obs in covered[: hold_frames - SETTLED_EVERY - 2])
+    late = covered[hold_frames + 5:]
+    assert late and all(obs.p_target is None and obs.marker.X_camera_target is None for obs in late)
+    assert all(obs.tracking is Tracking.tracked and obs.p_camera is not None for obs in late), \
+        "the hand is still tracked in the camera frame"
+
+
+def test_missing_and_corrupt_recordings_are_clear_errors(tmp_path):
+    with pytest.raises(CameraError, match="does not exist"):
+        RealSenseSource(SourceConfig(path=tmp_path / "nope.db3"), FilterConfig()).open()
+    corrupt = tmp_path / "corrupt.db3"
+    corrupt.write_bytes(b"SQLite format 3\x00" + b"\x17" * 5000)
+    with pytest.raises(CameraError, match="cannot open recording"):
+        RealSenseSource(SourceConfig(path=corrupt), FilterConfig()).open()

@@ -1,0 +1,143 @@
+"""The vision service as a process on the real broker: a recording in, fingertip poses in the marker
+frame, marker and camera status, previews and a per-user calibration (started by the FSM) out."""
+
+import base64
+import json
+import os
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from services.vision import scenarios as S
+from services.vision.camera import CameraStalled, RealSenseSource
+from services.vision.config import VisionSettings
+from services.vision.handlers import VisionService
+from shared import topics
+from shared.commands import Command, Mode
+from shared.config import REPO_ROOT
+from shared.bus import Bus
+from shared.config import load_settings
+from shared.harness import bus_env, bus_settings
+from shared.messages import (CalibrationResult, CameraState, CameraStatus, FingertipPose, FsmState, Intent,
+                             IntentSource, MarkerStatus, PreviewImage, TrackingState)
+from tests.vision_support import error_mm, make
+
+
+def vision_env(tmp_path, recording, **extra):
+    return {"NOCODE_SOURCE__PATH": str(recording), "NOCODE_CALIBRATION__PROFILES_DIR": str(tmp_path / "profiles"),
+            **extra}
+
+
+@pytest.fixture(scope="module")
+def session_recording(tmp_path_factory):
+    t = S.target_grid()
+    frames = S.absent(5, "start") + S.calibration(120) + S.move([0, 0, 0], t["T6"], 20, "approach") \
+        + S.hold(t["T6"], 40, "T6")
+    return make(tmp_path_factory.mktemp("vision-service") / "session.db3", frames)
+
+
+def test_fingertip_stream_and_calibration_over_the_bus(tmp_path, session_recording, start_service, client):
+    rec = (client().watch(topics.FINGERTIP, "vision").watch(topics.MARKER, "vision").watch(topics.CAMERA, "vision")
+           .watch(topics.CALIBRATION, "vision").watch(topics.PREVIEW, "vision").watch(topics.FSM_STATE, "fsm").start())
+    start_service("fsm")
+    start_service("vision", env=vision_env(tmp_path, session_recording.path))
+    rec.wait_for(CameraStatus, lambda s: s.state is CameraState.streaming, timeout_s=30)
+    rec.bus.publish(topics.INTENT, Intent(command=Command.teaching_mode, source=IntentSource.keyboard))
+    rec.wait_for(FsmState, lambda s: s.mode is Mode.teaching)
+    rec.bus.publish(topics.INTENT, Intent(command=Command.calibrate, slots={"name": "alice"},
+                                          source=IntentSource.keyboard))
+    result = rec.wait_for(CalibrationResult, timeout_s=30)
+    assert result.ok and result.user == "alice" and result.samples >= 10, result
+    assert (tmp_path / "profiles" / "alice.json").exists(), "the profile persists"
+
+    rec.wait_for(CameraStatus, lambda s: s.state is CameraState.ended, timeout_s=60)
+    poses = rec.of(FingertipPose)
+    assert [p.frame_number for p in poses] == sorted(p.frame_number for p in poses)
+    held = [p for p in poses if session_recording.frame(p.frame_number)["label"] == "T6"][8:]
+    assert held and all(p.user == "alice" and p.tracking is TrackingState.tracked and p.in_target_frame
+                        for p in held)
+    truth = session_recording.frame(held[0].frame_number)["p_target"]
+    assert max(error_mm(p.p_target, truth) for p in held) < 4.0
+    assert all(p.latency_s < 1.0 for p in poses)
+
+    marker = rec.wait_for(MarkerStatus, lambda m: m.valid)
+    assert marker.views_averaged >= 1 and marker.X_camera_target_translation[2] > 0.5
+    preview = rec.wait_for(PreviewImage)
+    image = cv2.imdecode(np.frombuffer(base64.b64decode(preview.jpeg_base64), np.uint8), cv2.IMREAD_COLOR)
+    assert image.shape == (preview.height, preview.width, 3) == (360, 640, 3)
+
+
+class StallingCamera:
+    """A camera that stops delivering after a few frames, as an unplugged or starved USB camera does: the
+    real recording source, whose next read then raises what RealSenseSource raises on a timeout."""
+
+    opened = 0
+
+    def __init__(self, settings, frames_before_stall: int):
+        self.inner = RealSenseSource(settings.source, settings.filters)
+        self.frames_before_stall = frames_before_stall
+        self.description = self.inner.description
+
+    def open(self):
+        StallingCamera.opened += 1
+        self.inner.open()
+        self.intrinsics, self.serial = self.inner.intrinsics, self.inner.serial
+
+    def frames(self):
+        for i, frame in enumerate(self.inner.frames()):
+            if i == self.frames_before_stall and StallingCamera.opened == 1:
+                raise CameraStalled(f"{self.description}: no frame for 2 s")
+            yield frame
+
+    def close(self):
+        self.inner.close()
+
+
+def test_stalled_stream_is_reported_retried_and_no_stale_point_is_sent(tmp_path, broker, client):
+    source = make(tmp_path / "src.db3", S.hold(S.target_grid()["T5"], 20, "T5"))
+    rec = client().watch(topics.FINGERTIP, "vision").watch(topics.CAMERA, "vision").start()
+    settings = load_settings(VisionSettings, source={"path": source.path, "real_time": False, "retry_s": 0.5},
+                             calibration={"profiles_dir": tmp_path / "profiles"})
+    bus = Bus(bus_settings(broker.files), "cell1", "vision")
+    service = VisionService(settings, bus, make_source=lambda: StallingCamera(settings, frames_before_stall=8))
+    service.start()
+    bus.start(wait_s=10)
+    try:
+        stalled = rec.wait_for(CameraStatus, lambda s: s.state is CameraState.stalled, timeout_s=30)
+        assert "no frame for 2 s" in stalled.detail
+        rec.wait_for(CameraStatus, lambda s: s.state is CameraState.ended, timeout_s=60)
+    finally:
+        service.stop()
+        bus.close()
+    poses = rec.of(FingertipPose)
+    before = [p for p in poses if p.header.seq < stalled.header.seq]
+    after = [p for p in poses if p.header.seq > stalled.header.seq]
+    assert [p.frame_number for p in before] == list(range(1, 9))
+    assert [p.frame_number for p in after] == list(range(1, 21)), "the reopened camera starts afresh"
+    assert after[0].tracking is TrackingState.tracked, "nothing is predicted across the fault"
+
+
+@pytest.mark.parametrize("env,message", [
+    ({"NOCODE_SOURCE__PATH": "/nowhere/missing.db3"}, "recording /nowhere/missing.db3 does not exist"),
+    ({"NOCODE_MARKER__SIZE_M": "0"}, "marker.size_m: Input should be greater than 0"),
+    ({"NOCODE_MARKER__DICTIONARY": "DICT_9X9_1"}, "unknown ArUco dictionary 'DICT_9X9_1'"),
+    ({"NOCODE_TRACKING__MODEL_PATH": "/nowhere/hand.task"}, "/nowhere/hand.task not found"),
+])
+def test_bad_start_up_is_a_clear_error(broker, session_recording, tmp_path, env, message):
+    full = {**os.environ, **bus_env(broker.files), **vision_env(tmp_path, session_recording.path), **env}
+    done = subprocess.run([sys.executable, "-m", "services.vision"], cwd=REPO_ROOT, env=full, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2
+    assert message in done.stderr
+
+
+def test_corrupt_recording_is_a_clear_error(broker, tmp_path):
+    corrupt = tmp_path / "corrupt.db3"
+    corrupt.write_bytes(b"\x00garbage" * 100)
+    full = {**os.environ, **bus_env(broker.files), **vision_env(tmp_path, corrupt)}
+    done = subprocess.run([sys.executable, "-m", "services.vision"], cwd=REPO_ROOT, env=full, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2 and "cannot open recording" in done.stderr

@@ -1,0 +1,52 @@
+"""Shared by the vision tests: recordings generated at test time from a fixed seed, played through the SDK."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from services.vision import scenarios as S
+from services.vision.synthetic import FixturesMissing, FrameSpec, HandPose
+
+SEED = 11
+HAND = "none_00b85ea4"
+SHORT_DROPOUT, LONG_DROPOUT = 4, 15  # Kalman limit is 6 frames by default
+
+
+def fault_scenario() -> list[FrameSpec]:
+    t = S.target_grid()
+    return (S.absent(3, "start") + S.calibration(30) + S.move([0, 0, 0], t["T5"], 15, "approach")
+            + S.hold(t["T5"], 15, "T5") + S.absent(SHORT_DROPOUT, "short dropout") + S.hold(t["T5"], 12, "T5 again")
+            + S.absent(LONG_DROPOUT, "long dropout") + S.hold(t["T4"], 12, "T4")
+            + [FrameSpec(HandPose(t["T4"]), False, "marker covered") for _ in range(75)])
+
+
+@dataclass
+class Recording:
+    path: Path
+    truth: dict
+
+    def labels(self) -> list[str]:
+        return [f["label"] for f in self.truth["frames"]]
+
+    def frame(self, number: int) -> dict:
+        return self.truth["frames"][number - 1]
+
+
+def make(path: Path, frames: list[FrameSpec], hand: str = HAND, seed: int = SEED) -> Recording:
+    from services.vision.make_recording import scene
+    from services.vision.recording import write_synthetic
+
+    try:
+        truth_file = write_synthetic(path, scene(hand, seed), frames)
+    except FixturesMissing as exc:
+        pytest.skip(f"hand photographs not available: {exc}")
+    return Recording(path, json.loads(truth_file.read_text()))
+
+
+def error_mm(p, truth_p) -> float:
+    return float(np.linalg.norm(np.asarray(p) - np.asarray(truth_p)) * 1000)
