@@ -3,3 +3,4 @@ broker: python -m shared.broker run
 fsm: python -m services.fsm
 vision: python -m services.vision
 vision_teleop: python -m services.vision_teleop
+voice: python -m services.voice

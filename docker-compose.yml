@@ -9,6 +9,17 @@ x-service: &service
     dockerfile: docker/service.Dockerfile
   image: nocode-hrc/service:latest
 
+x-voice: &voice
+  <<: *service
+  build:
+    context: .
+    dockerfile: docker/service.Dockerfile
+    args:
+      EXTRAS: voice
+      APT_PACKAGES: libportaudio2
+      MODELS: "true"
+  image: nocode-hrc/voice:latest
+
 x-vision: &vision
   <<: *service
   build:
@@ -90,6 +101,31 @@ services:
     secrets:
       - {source: vision_teleop, target: vision_teleop.password}
 
+  # speech: the microphone of the industrial PC (`hardware`), or a stream of spoken commands (`sim`)
+  voice-live:
+    <<: *voice
+    command: ["python", "-m", "services.voice"]
+    profiles: [hardware]
+    devices:
+      - /dev/snd:/dev/snd
+    secrets:
+      - {source: voice, target: voice.password}
+
+  voice:
+    <<: *voice
+    command: ["python", "-m", "services.voice"]
+    profiles: [sim]
+    environment:
+      NOCODE_CELL: ${NOCODE_CELL:-cell1}
+      NOCODE_AUDIO__KIND: file
+      NOCODE_AUDIO__PATH: build/audio/demo
+      NOCODE_AUDIO__LOOP: "true"
+      NOCODE_VAD__PUSH_TO_TALK: "true"
+    volumes:
+      - ./build/audio:/app/build/audio:ro
+    secrets:
+      - {source: voice, target: voice.password}
+
   demo:
     <<: *service
     profiles: [sim]
@@ -107,3 +143,4 @@ secrets:
   cli: {file: ./build/broker/secrets/cli.password}
   vision: {file: ./build/broker/secrets/vision.password}
   vision_teleop: {file: ./build/broker/secrets/vision_teleop.password}
+  voice: {file: ./build/broker/secrets/voice.password}

@@ -8,7 +8,7 @@ commands:
   home:               {phrases: ["home", "go home", "main menu"], description: "Leave the mode and return to idle"}
   teaching_mode:      {phrases: ["teaching mode", "teach mode", "start teaching"], description: "Teach points and paths by pointing"}
   teleoperation_mode: {phrases: ["teleoperation mode", "teleoperation", "remote control"], description: "Move the robot with your hand"}
-  playback_mode:      {phrases: ["playback mode", "playback", "replay mode"], description: "Play a taught program on the robot"}
+  playback_mode:      {phrases: ["playback mode", "replay mode"], description: "Play a taught program on the robot"}
   calibrate:          {phrases: ["calibrate", "calibrate finger"], description: "Calibrate your fingertip offset on the marker"}
   take_point:         {phrases: ["take point", "get point", "take", "get"], description: "Register the point under your fingertip"}
   begin:              {phrases: ["begin", "begin spline", "start spline"], description: "Start recording a path"}
@@ -24,3 +24,20 @@ commands:
   dry_run:            {phrases: ["dry run", "preview"], description: "Show the path without moving the robot"}
   play:               {phrases: ["play", "start playback", "run program"], description: "Play the program on the robot"}
   stop:               {phrases: ["stop", "halt"], description: "Stop the robot now"}
+
+# Spoken confirmation of destructive commands ("delete" asks "are you sure?").
+confirm:
+  "yes": ["yes", "yes please", "confirm", "do it"]
+  "no": ["no", "cancel", "no thanks", "keep it"]
+destructive: [delete]
+
+# Number words of this language and unit words, for slots ("set speed fifty percent").
+numbers: {zero: 0, one: 1, two: 2, three: 3, four: 4, five: 5, six: 6, seven: 7, eight: 8, nine: 9, ten: 10,
+          eleven: 11, twelve: 12, thirteen: 13, fourteen: 14, fifteen: 15, sixteen: 16, seventeen: 17,
+          eighteen: 18, nineteen: 19, twenty: 20, thirty: 30, forty: 40, fifty: 50, sixty: 60, seventy: 70,
+          eighty: 80, ninety: 90, hundred: 100}
+units:
+  percent: ["percent", "per cent", "%"]
+  mm: ["mm", "millimeter", "millimeters", "millimetre", "millimetres"]
+# Words around a command that change nothing ("okay, take point please").
+fillers: ["please", "okay", "ok", "now", "the", "uh", "um"]

@@ -193,6 +193,33 @@ channels:
     messages:
       CalibrationResult:
         $ref: '#/components/messages/CalibrationResult'
+  utterance:
+    address: nocode/v1/{cell}/{service}/utterance
+    description: 'Every utterance heard: transcript, intent or rejection, confidence, latency.'
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - voice
+    messages:
+      Utterance:
+        $ref: '#/components/messages/Utterance'
+  talk:
+    address: nocode/v1/{cell}/{service}/talk
+    description: Push-to-talk button state, when the voice service is set to push-to-talk.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - gui
+        - cli
+    messages:
+      TalkButton:
+        $ref: '#/components/messages/TalkButton'
 operations:
   publish_status:
     action: send
@@ -334,6 +361,26 @@ operations:
       mqtt:
         qos: 1
         retain: false
+  publish_utterance:
+    action: send
+    channel:
+      $ref: '#/channels/utterance'
+    messages:
+    - $ref: '#/channels/utterance/messages/Utterance'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_talk:
+    action: send
+    channel:
+      $ref: '#/channels/talk'
+    messages:
+    - $ref: '#/channels/talk/messages/TalkButton'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
 components:
   messages:
     ServiceStatus:
@@ -420,6 +467,18 @@ components:
       contentType: application/json
       payload:
         $ref: '#/components/schemas/CalibrationResult'
+    Utterance:
+      name: Utterance
+      title: Utterance
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/Utterance'
+    TalkButton:
+      name: TalkButton
+      title: TalkButton
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/TalkButton'
   schemas:
     Availability:
       enum:
@@ -1060,10 +1119,83 @@ components:
       - availability
       title: ServiceStatus
       type: object
+    TalkButton:
+      additionalProperties: false
+      description: 'Push-to-talk from the GUI or the keyboard: the voice service listens while pressed.'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        pressed:
+          title: Pressed
+          type: boolean
+      required:
+      - pressed
+      title: TalkButton
+      type: object
     TrackingState:
       enum:
       - tracked
       - predicted
       - lost
       title: TrackingState
+      type: string
+    Utterance:
+      additionalProperties: false
+      description: Every utterance the voice service heard, for the GUI's 'commands heard'.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        text:
+          description: The transcript.
+          maxLength: 500
+          title: Text
+          type: string
+        outcome:
+          $ref: '#/components/schemas/UtteranceOutcome'
+        command:
+          anyOf:
+          - $ref: '#/components/schemas/Command'
+          - type: 'null'
+          default: null
+        slots:
+          patternProperties:
+            ^[a-z][a-z0-9_]{0,31}$:
+              anyOf:
+              - type: number
+              - type: integer
+              - type: string
+          title: Slots
+          type: object
+        confidence:
+          maximum: 1
+          minimum: 0
+          title: Confidence
+          type: number
+        reason:
+          default: ''
+          title: Reason
+          type: string
+        engine:
+          title: Engine
+          type: string
+        latency_s:
+          description: End of speech to publication.
+          minimum: 0
+          title: Latency S
+          type: number
+      required:
+      - text
+      - outcome
+      - confidence
+      - engine
+      - latency_s
+      title: Utterance
+      type: object
+    UtteranceOutcome:
+      enum:
+      - intent
+      - rejected
+      - confirm
+      - cancelled
+      title: UtteranceOutcome
       type: string

@@ -237,3 +237,32 @@ class CalibrationResult(Message):
     offset_finger_mm: Vec3 | None = Field(None, description="Along the finger, across it, up.")
     samples: int = Field(0, ge=0)
     residual_mm: float = Field(0.0, ge=0)
+
+
+# ---- voice -----------------------------------------------------------------------------------------
+
+
+class UtteranceOutcome(StrEnum):
+    intent = "intent"  # an intent was sent
+    rejected = "rejected"  # not understood, not allowed now, out of range: the user is asked to repeat
+    confirm = "confirm"  # a destructive command waits for yes / no
+    cancelled = "cancelled"
+
+
+class Utterance(Message):
+    """Every utterance the voice service heard, for the GUI's 'commands heard'."""
+
+    text: str = Field(max_length=500, description="The transcript.")
+    outcome: UtteranceOutcome
+    command: Command | None = None
+    slots: Slots = Field(default_factory=dict)
+    confidence: float = Field(ge=0, le=1)
+    reason: str = ""
+    engine: str
+    latency_s: float = Field(ge=0, description="End of speech to publication.")
+
+
+class TalkButton(Message):
+    """Push-to-talk from the GUI or the keyboard: the voice service listens while pressed."""
+
+    pressed: bool

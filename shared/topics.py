@@ -91,8 +91,13 @@ HAND = Channel("hand", m.HandPosition, 0, False, ("vision_teleop",),
 CALIBRATION = Channel("calibration", m.CalibrationResult, 1, False, ("vision",),
                       "Result of a per-user finger calibration.")
 
+UTTERANCE = Channel("utterance", m.Utterance, 1, False, ("voice",),
+                    "Every utterance heard: transcript, intent or rejection, confidence, latency.")
+TALK = Channel("talk", m.TalkButton, 1, False, ("gui", "cli"),
+               "Push-to-talk button state, when the voice service is set to push-to-talk.")
+
 CHANNELS: tuple[Channel, ...] = (STATUS, HEARTBEAT, ERROR, INTENT, FSM_STATE, FSM_RESULT, MODE_COMMAND, MODE_EVENT,
-                                 FINGERTIP, MARKER, CAMERA, PREVIEW, HAND, CALIBRATION)
+                                 FINGERTIP, MARKER, CAMERA, PREVIEW, HAND, CALIBRATION, UTTERANCE, TALK)
 
 # Broker accounts: one per service (the ACL lets each write only below nocode/v1/+/<account>/).
 SERVICES: tuple[str, ...] = ("fsm", "cli", "gui", "voice", "vision", "vision_teleop", "teaching", "teleop",

@@ -32,10 +32,21 @@ class Entry(BaseModel):
     takes_name: bool = Field(False, description="A free name may follow the phrase (e.g. a program name).")
 
 
+class Confirm(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    yes: list[str]
+    no: list[str]
+
+
 class Vocabulary(BaseModel):
     model_config = ConfigDict(extra="forbid")
     language: str
     commands: dict[Command, Entry]
+    confirm: Confirm = Confirm(yes=["yes"], no=["no"])
+    destructive: list[Command] = Field(default_factory=list)
+    numbers: dict[str, int] = Field(default_factory=dict)
+    units: dict[str, list[str]] = Field(default_factory=dict)
+    fillers: list[str] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _every_command_has_words(self):

@@ -16,7 +16,8 @@ from services.cli.render import result_lines, state_line
 from shared import topics
 from shared.bus import Bus, BusError
 from shared.config import ConfigError, load_settings
-from shared.messages import CalibrationResult, CameraState, CameraStatus, FingertipPose, HandPosition
+from shared.messages import (CalibrationResult, CameraState, CameraStatus, FingertipPose, HandPosition, TalkButton,
+                             Utterance)
 
 SESSION = [
     ("A mode change mid-recording is refused, with the way out", ["begin", "playback mode", "end"]),
@@ -34,7 +35,7 @@ class Watcher:
     def __init__(self, settings: CliSettings):
         self.bus = Bus(settings.bus, settings.cell, "cli", persistent=False)
         self.events: queue.Queue = queue.Queue()
-        for channel in (topics.CAMERA, topics.CALIBRATION, topics.FINGERTIP, topics.HAND):
+        for channel in (topics.CAMERA, topics.CALIBRATION, topics.FINGERTIP, topics.HAND, topics.UTTERANCE):
             self.bus.subscribe(channel, lambda msg, topic: self.events.put(msg))
         self.bus.start(wait_s=15)
 
@@ -89,6 +90,24 @@ def teaching_with_the_camera(client: IntentClient, watcher: Watcher, pace: float
     time.sleep(pace)
 
 
+def speaking(client: IntentClient, watcher: Watcher, utterances: int = 5) -> None:
+    """Hold the push-to-talk button while the demo's speaker says its commands."""
+    print("\n== Voice: holding the talk button; the speaker says a few commands", flush=True)
+    watcher.bus.publish(topics.TALK, TalkButton(pressed=True))
+    heard = 0
+    while heard < utterances:
+        u = watcher.wait(lambda m: isinstance(m, Utterance), 20)
+        if u is None:
+            print("  (nothing heard: is the voice service running?)")
+            break
+        heard += 1
+        what = f"→ {u.command.value}" if u.outcome.value == "intent" else f"✗ {u.reason}"
+        print(f"  heard {u.text!r} {what} (confidence {u.confidence:.2f}, {1000 * u.latency_s:.0f} ms)")
+        time.sleep(0.3)
+        print("    ", state_line(client.state), flush=True)
+    watcher.bus.publish(topics.TALK, TalkButton(pressed=False))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m services.cli.demo")
     parser.add_argument("--pace", type=float, default=0.8, help="seconds between commands")
@@ -114,6 +133,8 @@ def main(argv: list[str] | None = None) -> int:
                     except ValueError as exc:
                         print(f"✗ {exc}")
                     print("  ", state_line(client.wait_state()), flush=True)
+            if watcher is not None:
+                speaking(client, watcher)
             print("\ndemo: done", flush=True)
             return 0
     except (ConfigError, BusError, NoAnswer) as exc:

@@ -1,0 +1,1 @@
+"""The voice service: offline speech to intents (the FSM's transitions)."""

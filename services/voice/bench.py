@@ -1,0 +1,153 @@
+"""Voice benchmark (make bench-voice): per engine, intent accuracy on clean, 10 dB and 5 dB synthetic
+speech, wrong-command rate, false accepts on chatter and noise, latency from the endpoint to the intent
+on the broker, and memory."""
+
+from __future__ import annotations
+
+import resource
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from services.voice.audio import read_wav
+from services.voice.config import EngineConfig, EngineKind, VadConfig
+from services.voice.engines import make_recognizer
+from services.voice.nlu import Outcome, Understander
+from services.voice.synth import VOICES, build
+from services.voice.vad import Endpointer
+from shared.bench import Metric, percentile
+from shared.commands import Command
+from shared.vocabulary import load_vocabulary
+
+BENCH_VOICES = [VOICES[0], VOICES[1], VOICES[2], VOICES[4]]  # espeak us/gb, flite slt, piper joe
+
+
+def _utterances(path: Path, vad: VadConfig):
+    samples = read_wav(path)
+    frames = (samples[i:i + 480] for i in range(0, len(samples) - 479, 480))
+    return list(Endpointer(vad).utterances(frames))
+
+
+def allowed_sets() -> dict[str, set[Command]]:
+    """For each command, the commands the FSM allows in the first state (breadth first from idle) where it
+    is allowed: what the voice service matches against when the user says it."""
+    from collections import deque
+
+    from services.fsm.machine import Controller, NotAllowed
+
+    found: dict[str, set[Command]] = {}
+    queue, seen = deque([[]]), set()
+    while queue:
+        path = queue.popleft()
+        controller = Controller()
+        for step in path:
+            controller.apply(step)
+        key = (controller.mode, controller.sub_state)
+        if key in seen:
+            continue
+        seen.add(key)
+        allowed = set(controller.allowed_commands())
+        for command in allowed:
+            found.setdefault(command.value, allowed)
+            probe = Controller()
+            try:
+                for step in path + [command]:
+                    probe.apply(step)
+            except NotAllowed:
+                continue
+            queue.append(path + [command])
+    return found
+
+
+def _score(engine_kind: EngineKind, clips, vocabulary) -> dict:
+    recognizer = make_recognizer(EngineConfig(kind=engine_kind), vocabulary)
+    understander = Understander(vocabulary, 0.5)
+    vad = VadConfig()
+    allowed = allowed_sets()
+    results = {}
+    for clip in clips:
+        outcome = "none"
+        for utt in _utterances(clip.path, vad):
+            t = recognizer.transcribe(utt.audio)
+            if t.no_speech or not t.text:
+                continue
+            # chatter and noise are matched against every command: the hardest case for false accepts
+            u = understander.understand(t.text, t.confidence, allowed.get(clip.expected))
+            understander.pending = None  # clips are independent
+            if u.outcome in (Outcome.intent, Outcome.confirm):
+                same_slots = all(abs(u.slots.get(k, -1) - v) < 1e-6 for k, v in clip.slots.items())
+                outcome = "correct" if (u.command.value == clip.expected and same_slots) else "wrong"
+                break
+        results.setdefault(clip.condition, []).append(outcome)
+    memory_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return {"results": results, "memory_mb": memory_mb, "recognizer": recognizer}
+
+
+def _latency_ms(recognizer, clips, vocabulary) -> list[float]:
+    """Endpoint → intent received from the real broker, through the service's own handler."""
+    from services.voice.config import AudioConfig, AudioKind, VoiceSettings
+    from services.voice.handlers import VoiceService
+    from shared import topics
+    from shared.bus import Bus
+    from shared.harness import LocalBroker, bus_settings
+
+    latencies = []
+    with tempfile.TemporaryDirectory() as tmp, LocalBroker.on_free_ports(Path(tmp)) as broker:
+        settings = VoiceSettings(audio=AudioConfig(kind=AudioKind.file, path=clips[0].path, real_time=False))
+        voice_bus = Bus(bus_settings(broker.files), "cell1", "voice", persistent=False)
+        service = VoiceService(settings, voice_bus, recognizer=recognizer)
+        arrived = threading.Event()
+        listener = Bus(bus_settings(broker.files), "cell1", "cli", persistent=False)
+        received = [0.0]
+
+        def on_intent(msg, topic):
+            received[0] = time.perf_counter()
+            arrived.set()
+
+        listener.subscribe(topics.INTENT, on_intent, publisher="voice")
+        listener.start(wait_s=10)
+        voice_bus.start(wait_s=10)
+        for clip in clips:
+            for utt in _utterances(clip.path, VadConfig()):
+                arrived.clear()
+                ended = time.perf_counter()
+                service.understander.pending = None
+                heard = service.handle(utt.audio, ended)
+                if heard is not None and heard.outcome.value == "intent" and arrived.wait(5):
+                    latencies.append((received[0] - ended) * 1000)
+        listener.close(publish_offline=False)
+        voice_bus.close(publish_offline=False)
+    return latencies
+
+
+def run() -> list[Metric]:
+    vocabulary = load_vocabulary()
+    clips = build(vocabulary, voices=BENCH_VOICES, noise_clips=30)
+    metrics: list[Metric] = []
+    for kind in (EngineKind.whisper, EngineKind.pocketsphinx):
+        prefix = "voice" if kind is EngineKind.whisper else f"voice.{kind.value}"
+        scored = _score(kind, clips, vocabulary)
+        r = scored["results"]
+        commands = [o for c in ("clean", "10db", "5db") for o in r.get(c, [])]
+        acc = {c: float(np.mean([o == "correct" for o in r[c]])) for c in ("clean", "10db", "5db")}
+        false_accepts = sum(o != "none" for c in ("chatter", "noise") for o in r.get(c, []))
+        print(f"  {kind.value}: clean {acc['clean']:.3f}  10 dB {acc['10db']:.3f}  5 dB {acc['5db']:.3f}  "
+              f"wrong {np.mean([o == 'wrong' for o in commands]):.3f}  false accepts {false_accepts} "
+              f"over {len(r.get('chatter', []))} chatter + {len(r.get('noise', []))} noise clips")
+        metrics += [
+            Metric(f"{prefix}.accuracy_clean", acc["clean"], "", ">= 0.98"),
+            Metric(f"{prefix}.accuracy_10db", acc["10db"], "", ">= 0.95"),
+            Metric(f"{prefix}.accuracy_5db", acc["5db"], ""),
+            Metric(f"{prefix}.wrong_rate", float(np.mean([o == "wrong" for o in commands])), "", "<= 0.005"),
+            Metric(f"{prefix}.false_accepts", float(false_accepts), "count", "<= 0"),
+            Metric(f"{prefix}.memory_mb", scored["memory_mb"], "MB"),
+        ]
+        clean = [c for c in clips if c.condition == "clean"][:40]
+        latencies = _latency_ms(scored["recognizer"], clean, vocabulary)
+        if latencies:
+            metrics += [Metric(f"{prefix}.latency_p50_ms", percentile(latencies, 50), "ms"),
+                        Metric(f"{prefix}.latency_p95_ms", percentile(latencies, 95), "ms", "<= 500")]
+    return metrics

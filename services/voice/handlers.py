@@ -1,0 +1,85 @@
+"""The voice service: audio → utterances → transcripts → intents (on voice/intent) and every utterance
+heard (on voice/utterance). Listens to the FSM's state to know which commands make sense now."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+
+from services.voice.audio import AudioError, open_source
+from services.voice.config import VoiceSettings
+from services.voice.engines import EngineError, Recognizer, make_recognizer
+from services.voice.nlu import Outcome, Understander
+from services.voice.vad import Endpointer
+from shared import topics
+from shared.bus import Bus
+from shared.commands import Command
+from shared.config import ConfigError
+from shared.messages import ErrorReport, FsmState, Intent, IntentSource, TalkButton, Utterance, UtteranceOutcome
+from shared.vocabulary import load_vocabulary
+
+log = logging.getLogger(__name__)
+
+
+class VoiceService:
+    def __init__(self, settings: VoiceSettings, bus: Bus, recognizer: Recognizer | None = None):
+        self.settings, self.bus = settings, bus
+        self.vocabulary = load_vocabulary()
+        try:
+            self.source = open_source(settings.audio, on_error=self._bad_audio)
+            self.recognizer = recognizer or make_recognizer(settings.engine, self.vocabulary)
+        except (AudioError, EngineError) as exc:
+            raise ConfigError(str(exc)) from None
+        self.understander = Understander(self.vocabulary, settings.min_confidence, settings.confirm_timeout_s)
+        self.endpointer = Endpointer(settings.vad, settings.audio.sample_rate)
+        self.allowed: set[Command] | None = None
+        self.stopping = threading.Event()
+        self.thread = threading.Thread(target=self._run, name="voice", daemon=True)
+
+    def start(self) -> None:
+        self.bus.subscribe(topics.FSM_STATE, self.on_state, publisher="fsm")
+        for source in topics.TALK.publishers:
+            self.bus.subscribe(topics.TALK, self.on_talk, publisher=source)
+        self.thread.start()
+
+    def stop(self) -> None:
+        self.stopping.set()
+        self.thread.join(5)
+
+    def on_state(self, state: FsmState, topic: str) -> None:
+        self.allowed = set(state.allowed_commands)
+
+    def on_talk(self, talk: TalkButton, topic: str) -> None:
+        if self.settings.vad.push_to_talk:
+            self.endpointer.listening = talk.pressed
+
+    def _bad_audio(self, reason: str) -> None:
+        log.warning("skipped audio: %s", reason)
+        self.bus.publish(topics.ERROR, ErrorReport(service="voice", topic="audio", reason=reason))
+
+    def _run(self) -> None:
+        try:
+            for utterance in self.endpointer.utterances(self.source.frames(self.settings.vad.frame_ms)):
+                if self.stopping.is_set():
+                    return
+                self.handle(utterance.audio, utterance.ended_at)
+        except AudioError as exc:
+            self._bad_audio(str(exc))
+        log.info("%s ended", self.source.description)
+
+    def handle(self, audio, ended_at: float) -> Utterance | None:
+        transcript = self.recognizer.transcribe(audio)
+        if transcript.no_speech or not transcript.text:
+            return None  # noise: nothing to show
+        understood = self.understander.understand(transcript.text, transcript.confidence, self.allowed)
+        if understood.outcome is Outcome.intent:
+            self.bus.publish(topics.INTENT, Intent(command=understood.command, slots=understood.slots,
+                                                   source=IntentSource.voice, confidence=understood.confidence,
+                                                   text=transcript.text[:500]))
+        heard = Utterance(text=transcript.text[:500], outcome=UtteranceOutcome(understood.outcome.value),
+                          command=understood.command, slots=understood.slots,
+                          confidence=min(max(understood.confidence, 0.0), 1.0), reason=understood.reason,
+                          engine=self.recognizer.name, latency_s=max(time.perf_counter() - ended_at, 0.0))
+        self.bus.publish(topics.UTTERANCE, heard)
+        return heard

@@ -1,0 +1,81 @@
+"""Endpointing: webrtcvad cuts the audio stream into utterances, keeping a pre-roll from before speech
+starts (first syllables are otherwise clipped in noise)."""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+import webrtcvad
+
+from services.voice.config import VadConfig
+
+
+@dataclass
+class Utterance:
+    audio: np.ndarray  # int16, 16 kHz
+    ended_at: float  # time.perf_counter() at the endpoint
+    speech_ms: int
+
+
+class Endpointer:
+    """webrtcvad decides speech or not per frame; in steady noise it calls everything speech, so a frame also
+    has to stand out of the noise floor (a low percentile of the last seconds' frame energies)."""
+
+    FLOOR_FRAMES = 100  # ~3 s of history for the noise floor
+    ABOVE_FLOOR = 2.5  # energy ratio (~4 dB) a voiced frame needs over the floor
+
+    def __init__(self, cfg: VadConfig, sample_rate: int = 16000):
+        if cfg.frame_ms not in (10, 20, 30):
+            raise ValueError("vad.frame_ms must be 10, 20 or 30")
+        self.cfg, self.rate = cfg, sample_rate
+        self.vad = webrtcvad.Vad(cfg.aggressiveness)
+        self.listening = not cfg.push_to_talk
+        self.energies: deque[float] = deque(maxlen=self.FLOOR_FRAMES)
+
+    def _voiced(self, frame: np.ndarray) -> bool:
+        energy = float(np.mean(frame.astype(np.float32) ** 2)) + 1.0
+        self.energies.append(energy)
+        if len(self.energies) < 10:
+            return False  # the first 0.3 s only learn the noise floor
+        floor = np.percentile(self.energies, 10)
+        return energy > self.ABOVE_FLOOR * floor and self.vad.is_speech(frame.tobytes(), self.rate)
+
+    def utterances(self, frames: Iterable[np.ndarray]) -> Iterator[Utterance]:
+        cfg = self.cfg
+        preroll: deque[np.ndarray] = deque(maxlen=max(1, cfg.preroll_ms // cfg.frame_ms))
+        start_frames = max(1, cfg.start_ms // cfg.frame_ms)
+        end_frames = max(1, cfg.hangover_ms // cfg.frame_ms)
+        max_frames = int(cfg.max_utterance_s * 1000 / cfg.frame_ms)
+        speech: list[np.ndarray] | None = None
+        voiced_run = silent_run = voiced_total = 0
+        too_long = False
+        for frame in frames:
+            if not self.listening:
+                speech, voiced_run = None, 0
+                preroll.clear()
+                continue
+            voiced = self._voiced(frame)
+            if speech is None:
+                preroll.append(frame)
+                voiced_run = voiced_run + 1 if voiced else 0
+                if voiced_run >= start_frames:
+                    speech, silent_run, voiced_total, too_long = list(preroll), 0, voiced_run, False
+                    preroll.clear()
+                continue
+            speech.append(frame)
+            voiced_total += voiced
+            silent_run = 0 if voiced else silent_run + 1
+            if len(speech) > max_frames:
+                too_long = True  # chatter, not a command: drop it when it ends
+                speech = speech[-max_frames:]
+            if silent_run >= end_frames:
+                speech_ms = voiced_total * cfg.frame_ms
+                if not too_long and speech_ms >= cfg.min_speech_ms:
+                    yield Utterance(np.concatenate(speech), time.perf_counter(), speech_ms)
+                speech, voiced_run = None, 0
+        if speech is not None and not too_long and voiced_total * cfg.frame_ms >= cfg.min_speech_ms:
+            yield Utterance(np.concatenate(speech), time.perf_counter(), voiced_total * cfg.frame_ms)  # stream ended

@@ -1,0 +1,124 @@
+"""Speech to intents for real: synthetic voices, webrtcvad endpointing, the bundled Whisper model, and the
+voice service as a process driving the FSM over the real broker."""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from services.voice.audio import read_wav
+from services.voice.config import EngineConfig, VadConfig
+from services.voice.engines import WhisperEngine
+from services.voice.nlu import Outcome, Understander
+from services.voice.synth import RATE, write_wav
+from services.voice.vad import Endpointer
+from shared import topics
+from shared.commands import Command, Mode
+from shared.config import REPO_ROOT
+from shared.harness import bus_env
+from shared.messages import ErrorReport, FsmState, Intent, Utterance, UtteranceOutcome
+from shared.vocabulary import load_vocabulary
+from tests.voice_support import spoken, stream
+
+
+@pytest.fixture(scope="module")
+def audio_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("voice")
+
+
+@pytest.fixture(scope="module")
+def whisper():
+    return WhisperEngine(EngineConfig(), load_vocabulary())
+
+
+def frames_of(samples):
+    return (samples[i:i + 480] for i in range(0, len(samples) - 479, 480))
+
+
+def test_endpointer_cuts_a_stream_into_utterances_with_preroll(audio_dir):
+    path = stream(["take point", "begin", "end"], audio_dir, audio_dir / "three.wav", gap_s=1.0)
+    samples = read_wav(path)
+    utterances = list(Endpointer(VadConfig()).utterances(frames_of(samples)))
+    assert len(utterances) == 3
+    first_voice = np.argmax(np.abs(samples) > 300) / RATE
+    # the first utterance starts with the pre-roll: audio from before the first voiced frame
+    assert len(utterances[0].audio) / RATE > 0.3 + 0.4 and first_voice > 0.3
+
+
+@pytest.mark.parametrize("text,voice,snr_db,command,slots", [
+    ("take point", ("espeak", "en-us", 150), 10, Command.take_point, {}),
+    ("begin", ("flite", "slt", 1.0), None, Command.begin, {}),
+    ("set speed fifty percent", ("piper", "joe", 1.0), 10, Command.set_speed, {"value": 50.0, "unit": "percent"}),
+    ("teleoperation mode", ("espeak", "en-gb", 175), None, Command.teleoperation_mode, {}),
+])
+def test_whisper_hears_commands_in_several_voices(audio_dir, whisper, text, voice, snr_db, command, slots):
+    # accuracy over the whole vocabulary, voices and noise levels is measured in make bench-voice
+    audio = spoken(text, audio_dir, voice=voice, snr_db=snr_db)
+    transcript = whisper.transcribe(audio)
+    understood = Understander(load_vocabulary(), 0.5).understand(transcript.text, transcript.confidence, None)
+    assert (understood.outcome, understood.command, understood.slots) == (Outcome.intent, command, slots), transcript
+
+
+def voice_env(path, **extra):
+    return {"NOCODE_AUDIO__KIND": "file", "NOCODE_AUDIO__PATH": str(path), **extra}
+
+
+def test_spoken_session_drives_the_fsm_through_teaching(audio_dir, start_service, client):
+    path = stream(["teaching mode", "take point", "begin", "end", "delete", "yes", "go home"], audio_dir,
+                  audio_dir / "session" / "session.wav", gap_s=1.2)
+    rec = client().watch(topics.FSM_STATE, "fsm").watch(topics.UTTERANCE, "voice").watch(topics.INTENT, "voice").start()
+    start_service("fsm")
+    start_service("voice", env=voice_env(path.parent))
+    rec.wait_for(FsmState, lambda s: s.mode is Mode.idle and s.last_command is Command.home, timeout_s=90)
+    commands = [i.command for i in rec.of(Intent)]
+    assert commands == [Command.teaching_mode, Command.take_point, Command.begin, Command.end, Command.delete,
+                        Command.home]
+    visited = [(s.mode, s.sub_state) for s in rec.of(FsmState)]
+    assert (Mode.teaching, "recording") in visited
+    heard = rec.of(Utterance)
+    assert [u.outcome for u in heard].count(UtteranceOutcome.confirm) == 1, "delete asked for a yes first"
+    assert all(u.engine == "whisper" and u.latency_s < 5 for u in heard)
+
+
+def test_chatter_noise_and_out_of_range_give_no_intent(audio_dir, start_service, client):
+    folder = audio_dir / "nothing"
+    stream(["the coffee machine on the second floor is broken again"], audio_dir, folder / "a_chatter.wav")
+    rng = np.random.default_rng(3)
+    write_wav(folder / "b_noise.wav", (rng.standard_normal(RATE * 4) * 2000).astype(np.int16))
+    stream(["speed two hundred percent"], audio_dir, folder / "c_range.wav")
+    rec = client().watch(topics.UTTERANCE, "voice").watch(topics.INTENT, "voice").start()
+    start_service("fsm")
+    rec.bus.publish(topics.INTENT, Intent(command=Command.playback_mode, source="keyboard"))
+    start_service("voice", env=voice_env(folder, NOCODE_AUDIO__REAL_TIME="false"))
+    refused = rec.wait_for(Utterance, lambda u: "allowed 1-100 percent" in u.reason, timeout_s=60)
+    assert refused.outcome is UtteranceOutcome.rejected
+    assert not rec.of(Intent)
+    assert all(u.outcome is UtteranceOutcome.rejected for u in rec.of(Utterance))
+
+
+def test_malformed_audio_file_is_reported_and_skipped(audio_dir, start_service, client):
+    folder = audio_dir / "mixed"
+    folder.mkdir(exist_ok=True)
+    (folder / "a_broken.wav").write_bytes(b"RIFF\x00\x00not a wave at all")
+    stream(["teaching mode"], audio_dir, folder / "b_good.wav")
+    rec = client().watch(topics.ERROR, "voice").watch(topics.INTENT, "voice").start()
+    start_service("fsm")
+    start_service("voice", env=voice_env(folder, NOCODE_AUDIO__REAL_TIME="false"))
+    error = rec.wait_for(ErrorReport, timeout_s=30)
+    assert "a_broken.wav" in error.reason and "not a readable WAV" in error.reason
+    assert rec.wait_for(Intent, timeout_s=60).command is Command.teaching_mode
+
+
+@pytest.mark.parametrize("env,message", [
+    ({"NOCODE_AUDIO__KIND": "microphone", "NOCODE_AUDIO__DEVICE": "no-such-microphone"}, "microphone"),
+    ({"NOCODE_AUDIO__KIND": "file", "NOCODE_AUDIO__PATH": "/nowhere/audio"}, "/nowhere/audio does not exist"),
+    ({"NOCODE_ENGINE__MODEL_PATH": "/nowhere/model"}, "/nowhere/model is not a faster-whisper model folder"),
+])
+def test_missing_microphone_or_model_is_a_clear_start_up_error(broker, audio_dir, env, message):
+    base = voice_env(audio_dir)
+    done = subprocess.run([sys.executable, "-m", "services.voice"], cwd=REPO_ROOT, capture_output=True, text=True,
+                          timeout=60, env={**os.environ, **bus_env(broker.files), **base, **env})
+    assert done.returncode == 2
+    assert message in done.stderr
