@@ -68,6 +68,40 @@ def _path_deviation_mm(points: np.ndarray, path: np.ndarray) -> np.ndarray:
     return d.min(axis=1) * 1000
 
 
+def _e2e_ms(recording: Path, profiles: Path) -> list[float]:
+    """Frame arrival → fingertip message received from the real broker, through the service itself."""
+    import threading
+
+    from services.vision.config import VisionSettings
+    from services.vision.handlers import VisionService
+    from shared import topics
+    from shared.bus import Bus
+    from shared.config import load_settings
+    from shared.harness import LocalBroker, bus_settings
+    from shared.messages import CameraState, CameraStatus
+
+    latencies: list[float] = []
+    ended = threading.Event()
+    with tempfile.TemporaryDirectory() as tmp, LocalBroker.on_free_ports(Path(tmp)) as broker:
+        listener = Bus(bus_settings(broker.files), "cell1", "cli", persistent=False)
+        listener.subscribe(topics.FINGERTIP, lambda m, t: latencies.append(
+            (m.latency_s + max(time.time() - m.header.stamp, 0.0)) * 1000), publisher="vision")
+        listener.subscribe(topics.CAMERA, lambda m, t: m.state is CameraState.ended and ended.set(),
+                           publisher="vision")
+        listener.start(wait_s=10)
+        settings = load_settings(VisionSettings, source={"path": recording, "real_time": False},
+                                 calibration={"profiles_dir": profiles})
+        bus = Bus(bus_settings(broker.files), "cell1", "vision", persistent=False)
+        service = VisionService(settings, bus)
+        service.start()
+        bus.start(wait_s=10)
+        ended.wait(300)
+        service.stop()
+        bus.close()
+        listener.close(publish_offline=False)
+    return latencies
+
+
 def run() -> list[Metric]:
     os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # the target is per frame on one core
     rng = np.random.default_rng(2024)
@@ -115,7 +149,8 @@ def run() -> list[Metric]:
             dev = _path_deviation_mm(pts, dense)
             shapes[name] = (float(np.sqrt(np.mean(dev**2))), float(dev.max()), len(pts))
             timings += [o.timings_ms for _, o, _ in rows_shape]
-    tracker.close()
+        tracker.close()
+        e2e = _e2e_ms(tmp / "circle.db3", tmp / "profiles")
 
     stage = {k: percentile([t[k] for t in timings if k in t], 95) for k in ("filters", "marker", "landmarks",
                                                                               "geometry", "total")}
@@ -125,6 +160,8 @@ def run() -> list[Metric]:
     metrics += [
         Metric("vision.frame_p50_ms", percentile([t["total"] for t in timings], 50), "ms"),
         Metric("vision.frame_p95_ms", stage["total"], "ms", "<= 20"),
+        Metric("vision.e2e_p50_ms", percentile(e2e, 50), "ms"),
+        Metric("vision.e2e_p95_ms", percentile(e2e, 95), "ms"),
         Metric("vision.stage_filters_p95_ms", stage["filters"], "ms"),
         Metric("vision.stage_marker_p95_ms", stage["marker"], "ms"),
         Metric("vision.stage_landmarks_p95_ms", stage["landmarks"], "ms"),

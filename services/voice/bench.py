@@ -70,12 +70,13 @@ def _score(engine_kind: EngineKind, clips, vocabulary) -> dict:
     results = {}
     for clip in clips:
         outcome = "none"
+        # chatter and noise are matched against every command: the hardest case for false accepts
+        state = allowed.get(clip.expected)
         for utt in _utterances(clip.path, vad):
-            t = recognizer.transcribe(utt.audio)
+            t = recognizer.transcribe(utt.audio, understander.expected_phrases(state))
             if t.no_speech or not t.text:
                 continue
-            # chatter and noise are matched against every command: the hardest case for false accepts
-            u = understander.understand(t.text, t.confidence, allowed.get(clip.expected))
+            u = understander.understand(t.text, t.confidence, state)
             understander.pending = None  # clips are independent
             if u.outcome in (Outcome.intent, Outcome.confirm):
                 same_slots = all(abs(u.slots.get(k, -1) - v) < 1e-6 for k, v in clip.slots.items())

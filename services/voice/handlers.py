@@ -69,7 +69,7 @@ class VoiceService:
         log.info("%s ended", self.source.description)
 
     def handle(self, audio, ended_at: float) -> Utterance | None:
-        transcript = self.recognizer.transcribe(audio)
+        transcript = self.recognizer.transcribe(audio, self.understander.expected_phrases(self.allowed))
         if transcript.no_speech or not transcript.text:
             return None  # noise: nothing to show
         understood = self.understander.understand(transcript.text, transcript.confidence, self.allowed)

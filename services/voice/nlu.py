@@ -66,6 +66,18 @@ class Understander:
         self._phrases = sorted(((p, c) for c, e in vocabulary.commands.items() for p in e.phrases),
                                key=lambda pc: -len(pc[0]))
 
+    def expected_phrases(self, allowed: set[Command] | None) -> list[str] | None:
+        """What makes sense to hear now: the allowed commands' phrases, or yes/no while a question is open."""
+        if self.pending is not None:
+            return self.vocab.confirm.yes + self.vocab.confirm.no
+        if allowed is None:
+            return None
+        phrases = []
+        for command, entry in self.vocab.commands.items():
+            if command in allowed:
+                phrases += [entry.phrases[0] + (f" 50 {entry.slot.unit}" if entry.slot else "")] + entry.phrases[1:]
+        return phrases
+
     def normalise(self, text: str) -> str:
         text = text.lower().replace("%", " percent ")
         for alias in sorted(self._units, key=len, reverse=True):
