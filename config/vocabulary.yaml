@@ -11,8 +11,8 @@ commands:
   playback_mode:      {phrases: ["playback mode", "replay mode"], description: "Play a taught program on the robot"}
   calibrate:          {phrases: ["calibrate", "calibrate finger"], description: "Calibrate your fingertip offset on the marker"}
   take_point:         {phrases: ["take point", "get point", "take", "get"], description: "Register the point under your fingertip"}
-  begin:              {phrases: ["begin", "begin spline", "start spline"], description: "Start recording a path"}
-  end:                {phrases: ["end", "end spline", "finish spline"], description: "Finish recording the path"}
+  begin:              {phrases: ["begin spline", "begin", "start spline"], description: "Start recording a path"}
+  end:                {phrases: ["end spline", "end", "finish spline"], description: "Finish recording the path"}
   delete:             {phrases: ["delete", "delete last", "remove last"], description: "Delete the last point or path"}
   lock:               {phrases: ["lock", "lock hand"], description: "Register the hand's start position and follow it"}
   unlock:             {phrases: ["unlock", "release"], description: "Stop following the hand"}

@@ -21,6 +21,7 @@ def nlu():
     ("okay, take point please", C.take_point, {}),
     ("Begin spline.", C.begin, {}),
     ("Calibrate finger", C.calibrate, {}),
+    ("begin, begin.", C.begin, {}),
 ])
 def test_teaching_phrases_and_synonyms(nlu, heard, command, slots):
     u = nlu.understand(heard, 0.9, TEACHING)

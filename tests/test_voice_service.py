@@ -66,7 +66,7 @@ def voice_env(path, **extra):
 
 
 def test_spoken_session_drives_the_fsm_through_teaching(audio_dir, start_service, client):
-    path = stream(["teaching mode", "take point", "begin", "end", "delete", "yes", "go home"], audio_dir,
+    path = stream(["teaching mode", "take point", "begin spline", "end spline", "delete", "yes", "go home"], audio_dir,
                   audio_dir / "session" / "session.wav", gap_s=1.2)
     rec = client().watch(topics.FSM_STATE, "fsm").watch(topics.UTTERANCE, "voice").watch(topics.INTENT, "voice").start()
     start_service("fsm")

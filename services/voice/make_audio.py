@@ -16,7 +16,7 @@ import numpy as np
 from services.voice.audio import read_wav
 from services.voice.synth import RATE, SynthError, mix, speak, write_wav
 
-DEMO = ["teaching mode", "take point", "begin", "end", "go home", "help"]
+DEMO = ["teaching mode", "take point", "begin spline", "end spline", "go home", "help"]
 
 
 def main(argv: list[str] | None = None) -> int:

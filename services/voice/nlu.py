@@ -85,6 +85,8 @@ class Understander:
                 text = text.replace(alias, self._units[alias])
         words = [w.strip(".-") for w in normalise(text).split()]
         words = [self._units.get(w, w) for w in words if w and w not in self.vocab.fillers]
+        # Whisper sometimes repeats a short command ("begin, begin."): one is meant
+        words = [w for i, w in enumerate(words) if i == 0 or w != words[i - 1]]
         return " ".join(words_to_numbers(words, self.vocab.numbers))
 
     def understand(self, text: str, engine_confidence: float, allowed: set[Command] | None) -> Understanding:
