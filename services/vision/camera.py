@@ -33,9 +33,6 @@ class Frame:
     depth_scale: float  # metres per depth unit
     filter_s: float = 0.0  # post-processing + alignment time
 
-    def depth_m(self, u: int, v: int) -> float:
-        return float(self.depth[v, u]) * self.depth_scale
-
 
 class CameraSource(Protocol):
     intrinsics: Intrinsics  # of the colour stream, which depth is aligned to

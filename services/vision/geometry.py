@@ -33,10 +33,6 @@ class Intrinsics:
         p = np.atleast_2d(p_camera)
         return np.column_stack([self.fx * p[:, 0] / p[:, 2] + self.cx, self.fy * p[:, 1] / p[:, 2] + self.cy])
 
-    def scaled(self, factor: float) -> Intrinsics:
-        return Intrinsics(round(self.width * factor), round(self.height * factor), self.fx * factor,
-                          self.fy * factor, (self.cx + 0.5) * factor - 0.5, (self.cy + 0.5) * factor - 0.5)
-
 
 def pose(translation, rotvec=(0.0, 0.0, 0.0)) -> Transform:
     return RigidTransform.from_components(np.asarray(translation, float), Rotation.from_rotvec(rotvec))

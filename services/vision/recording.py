@@ -14,8 +14,9 @@ from pathlib import Path
 
 import numpy as np
 import pyrealsense2 as rs
+from scipy.spatial.transform import Rotation
 
-from services.vision.geometry import Intrinsics, Transform
+from services.vision.geometry import Intrinsics, Transform, pose
 from services.vision.synthetic import FrameSpec, Scene
 
 SERIAL = "000000000415"
@@ -168,9 +169,6 @@ def stream_geometry(path: Path) -> dict:
         depth = profile.get_stream(rs.stream.depth).as_video_stream_profile()
         ex = depth.get_extrinsics_to(color)
         device = profile.get_device()
-        from services.vision.geometry import pose
-        from scipy.spatial.transform import Rotation
-
         rotation = np.array(ex.rotation).reshape(3, 3).T  # column-major in librealsense
         return {
             "color": _intrinsics_of(color), "depth": _intrinsics_of(depth),
@@ -212,8 +210,7 @@ def record_live(out: Path, serial: str, seconds: float, color_size=(1280, 720), 
     pipeline = rs.pipeline()
     pipeline.start(config)
     try:
-        end = seconds * fps
-        for _ in range(int(end)):
+        for _ in range(int(seconds * fps)):
             pipeline.wait_for_frames(5000)
     finally:
         pipeline.stop()
