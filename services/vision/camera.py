@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
+from datetime import timedelta
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -49,6 +50,19 @@ class CameraSource(Protocol):
 def _intrinsics(profile: rs.video_stream_profile) -> Intrinsics:
     i = profile.get_intrinsics()
     return Intrinsics(i.width, i.height, i.fx, i.fy, i.ppx, i.ppy)
+
+
+def start_playback(pipeline: rs.pipeline, config: rs.config, real_time: bool) -> rs.pipeline_profile:
+    """Start a recording's playback from its first frame. The pipeline starts playing in real time at once,
+    so frames can be dropped before set_real_time(False) lands: pause, switch, rewind, resume."""
+    profile = pipeline.start(config)
+    playback = profile.get_device().as_playback()
+    if not real_time:
+        playback.pause()
+        playback.set_real_time(False)
+        playback.seek(timedelta(0))
+        playback.resume()
+    return profile
 
 
 class DepthPostProcessing:
@@ -98,12 +112,13 @@ class RealSenseSource:
             config.enable_stream(rs.stream.depth, *self.cfg.depth_size, rs.format.z16, self.cfg.fps)
         pipeline = rs.pipeline()
         try:
-            profile = pipeline.start(config)
+            if self.cfg.kind is SourceKind.recording:
+                profile = start_playback(pipeline, config, self.cfg.real_time)
+            else:
+                profile = pipeline.start(config)
         except RuntimeError as exc:
             raise CameraError(f"cannot open {self.description}: {exc}") from None
         device = profile.get_device()
-        if self.cfg.kind is SourceKind.recording:
-            device.as_playback().set_real_time(self.cfg.real_time)
         try:
             color = profile.get_stream(rs.stream.color).as_video_stream_profile()
             profile.get_stream(rs.stream.depth)

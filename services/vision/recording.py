@@ -16,6 +16,7 @@ import numpy as np
 import pyrealsense2 as rs
 from scipy.spatial.transform import Rotation
 
+from services.vision.camera import start_playback
 from services.vision.geometry import Intrinsics, Transform, pose
 from services.vision.synthetic import FrameSpec, Scene
 
@@ -144,8 +145,7 @@ def read_raw(path: Path):
     pipeline = rs.pipeline()
     config = rs.config()
     config.enable_device_from_file(str(path), repeat_playback=False)
-    profile = pipeline.start(config)
-    profile.get_device().as_playback().set_real_time(False)
+    start_playback(pipeline, config, real_time=False)
     try:
         while True:
             ok, frames = pipeline.try_wait_for_frames(2000)
