@@ -3,4 +3,6 @@ broker: python -m shared.broker run
 fsm: python -m services.fsm
 vision: python -m services.vision
 vision_teleop: python -m services.vision_teleop
-voice: python -m services.voice
+# voice: the generated stream of spoken commands unless NOCODE_AUDIO__KIND=microphone is set (a machine
+# without a microphone would otherwise stop the whole suite at start)
+voice: NOCODE_AUDIO__KIND=${NOCODE_AUDIO__KIND:-file} NOCODE_AUDIO__PATH=${NOCODE_AUDIO__PATH:-build/audio/demo} NOCODE_AUDIO__LOOP=${NOCODE_AUDIO__LOOP:-true} NOCODE_VAD__PUSH_TO_TALK=${NOCODE_VAD__PUSH_TO_TALK:-true} python -m services.voice

@@ -11,7 +11,7 @@ from collections.abc import Callable
 import numpy as np
 
 from services.vision.calibration import CalibrationFailed, Calibrator, ProfileStore
-from services.vision.camera import CameraError, CameraSource, RealSenseSource
+from services.vision.camera import CameraError, CameraSource, CameraStalled, RealSenseSource
 from services.vision.config import SourceKind, VisionSettings
 from services.vision.filters import Tracking
 from services.vision.pipeline import FingertipObservation, FingertipPipeline
@@ -81,7 +81,8 @@ class CameraLoop:
                 return
             except CameraError as exc:
                 log.warning("%s; retrying in %g s", exc, self.retry_s)
-                self.report(CameraState.stalled if "no frame" in str(exc) else CameraState.disconnected, str(exc))
+                self.report(CameraState.stalled if isinstance(exc, CameraStalled) else CameraState.disconnected,
+                            str(exc))
             finally:
                 source.close()
             self.stopping.wait(self.retry_s)
