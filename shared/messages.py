@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 from enum import StrEnum
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
@@ -266,3 +266,183 @@ class TalkButton(Message):
     """Push-to-talk from the GUI or the keyboard: the voice service listens while pressed."""
 
     pressed: bool
+
+
+# ---- robot -----------------------------------------------------------------------------------------
+
+Pose6 = tuple[float, float, float, float, float, float]
+"""A UR-style pose in the robot base frame: x, y, z (m) and a rotation vector (rad)."""
+
+
+class SafetyState(StrEnum):
+    normal = "normal"
+    protective_stop = "protective_stop"
+    emergency_stop = "emergency_stop"
+
+
+class RobotState(Message):
+    """The robot as the bridge sees it, at a steady rate (QoS 0)."""
+
+    backend: str
+    connected: bool
+    safety: SafetyState = SafetyState.normal
+    program_running: bool = False
+    moving: bool = False
+    q: Pose6 | None = Field(None, description="Joint angles, rad.")
+    tcp_pose: Pose6 | None = Field(None, description="X_base_tcp as a pose.")
+    tcp_speed: Pose6 | None = Field(None, description="TCP twist in the base frame, m/s and rad/s.")
+    speed_fraction: float = Field(1.0, ge=0, le=1)
+    active_command: str = ""
+    detail: str = ""
+
+
+class Waypoint(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    pose: Pose6
+    blend_m: float = Field(0.0, ge=0, le=0.5, description="Blend radius at this waypoint (0 = stop here).")
+
+
+class MovePath(BaseModel):
+    """Linear moves through waypoints (movel, or process-speed movep), blended where a radius is given."""
+
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["move_path"] = "move_path"
+    waypoints: list[Waypoint] = Field(min_length=1, max_length=2000)
+    speed_mps: float = Field(gt=0, le=3.0)
+    acceleration_mps2: float = Field(gt=0, le=15.0)
+    process: bool = Field(False, description="movep: constant tool speed through the blends.")
+
+
+class MoveTo(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["move_to"] = "move_to"
+    pose: Pose6
+    speed_mps: float = Field(gt=0, le=3.0)
+    acceleration_mps2: float = Field(gt=0, le=15.0)
+
+
+class ServoTo(BaseModel):
+    """One target of a servo stream (teleoperation); the stream must keep coming or the watchdog stops it."""
+
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["servo"] = "servo"
+    pose: Pose6
+    period_s: float = Field(0.008, ge=0.002, le=0.2)
+    lookahead_s: float = Field(0.1, ge=0.03, le=0.2)
+    gain: float = Field(300.0, ge=100, le=2000)
+
+
+class Jog(BaseModel):
+    """A TCP twist in the base frame; repeated while jogging (the watchdog stops a quiet stream)."""
+
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["jog"] = "jog"
+    twist: Pose6
+    acceleration_mps2: float = Field(0.5, gt=0, le=5.0)
+
+
+class StopMotion(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["stop"] = "stop"
+    deceleration_mps2: float = Field(2.0, gt=0, le=15.0)
+
+
+class SetSpeedFraction(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["speed_fraction"] = "speed_fraction"
+    fraction: float = Field(ge=0.0, le=1.0)
+
+
+class SetTcp(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["set_tcp"] = "set_tcp"
+    X_flange_tcp: Pose6
+
+
+class ResetStop(BaseModel):
+    """Release a protective stop (after the cause is gone) and restart the control program."""
+
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["reset_stop"] = "reset_stop"
+
+
+RobotAction = Annotated[MovePath | MoveTo | ServoTo | Jog | StopMotion | SetSpeedFraction | SetTcp | ResetStop,
+                        Field(discriminator="kind")]
+
+
+class RobotCommand(Message):
+    """A command for the robot bridge, the only door to a robot."""
+
+    command_id: str = Field(min_length=1, max_length=64)
+    action: RobotAction
+
+
+class RobotOutcome(StrEnum):
+    accepted = "accepted"  # started (moves report done later)
+    progress = "progress"
+    done = "done"
+    refused = "refused"  # failed a check before anything moved
+    failed = "failed"  # the robot could not finish it (protective stop, lost connection)
+    stopped = "stopped"  # halted by a stop, the watchdog or the emergency stop
+
+
+class RobotResult(Message):
+    command_id: str
+    kind: str
+    outcome: RobotOutcome
+    detail: str = ""
+    waypoint: int | None = Field(None, ge=0, description="Index of the waypoint the path heads for.")
+
+
+class EmergencyStop(Message):
+    """Any service (or button) may publish it; the bridge stops the robot at once, whatever it is doing."""
+
+    reason: str = Field(max_length=200)
+
+
+# ---- hand-eye calibration -------------------------------------------------------------------------
+
+
+class CaptureRequest(Message):
+    request_id: str = Field(min_length=1, max_length=64)
+
+
+class CameraFrame(Message):
+    """A lossless still of the robot-mounted camera with its intrinsics (K row-major, no distortion)."""
+
+    request_id: str
+    width: int = Field(gt=0)
+    height: int = Field(gt=0)
+    K: tuple[float, float, float, float, float, float, float, float, float]
+    png_base64: str
+
+
+class HandEyeStart(Message):
+    """Start a hand-eye calibration; `views` rotation-rich poses around the board."""
+
+    views: int = Field(15, ge=5, le=60)
+
+
+class HandEyeMethod(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    method: str
+    X_tcp_camera: Pose6
+    residual_mm: float = Field(ge=0, description="RMS spread of the board pose in the base frame over views.")
+    residual_deg: float = Field(ge=0)
+    agrees: bool = Field(description="Within tolerance of the methods' consensus.")
+
+
+class HandEyeResult(Message):
+    ok: bool
+    reason: str = ""
+    views_used: int = Field(0, ge=0)
+    views_rejected: int = Field(0, ge=0)
+    methods: list[HandEyeMethod] = Field(default_factory=list)
+    chosen: str = ""
+    X_tcp_camera: Pose6 | None = None
+    X_base_target: Pose6 | None = None
+    base_target_spread_mm: float = Field(0.0, ge=0)
+    saved_to: str = ""
+    progress: str = ""

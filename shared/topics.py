@@ -96,9 +96,29 @@ UTTERANCE = Channel("utterance", m.Utterance, 1, False, ("voice",),
 TALK = Channel("talk", m.TalkButton, 1, False, ("gui", "cli"),
                "Push-to-talk button state, when the voice service is set to push-to-talk.")
 
+ROBOT_CLIENTS = ("teleop", "playback", "handeye", "cli")
+ROBOT_STATE = Channel("robot_state", m.RobotState, 0, False, ("robot_bridge",),
+                      "The robot's joints, TCP pose, safety and program state at a steady rate.")
+ROBOT_COMMAND = Channel("robot_command", m.RobotCommand, 1, False, ROBOT_CLIENTS,
+                        "A motion or setting for the robot bridge (path, pose, servo, jog, stop, speed, TCP).")
+ROBOT_RESULT = Channel("robot_result", m.RobotResult, 1, False, ("robot_bridge",),
+                       "What became of a robot command: accepted, progress, done, refused, failed, stopped.")
+ESTOP = Channel("estop", m.EmergencyStop, 1, False, EVERY_SERVICE,
+                "Emergency stop: the bridge stops the robot at once and refuses motion until a reset.")
+CAPTURE = Channel("capture", m.CaptureRequest, 1, False, ("handeye",),
+                  "Ask the robot-mounted camera for a still.")
+ROBOT_CAMERA = Channel("robot_camera", m.CameraFrame, 1, False, ("sim_robot",),
+                       "A lossless still of the robot-mounted camera, answering a capture request.")
+HANDEYE_START = Channel("handeye_start", m.HandEyeStart, 1, False, ("fsm", "cli"),
+                        "Start a hand-eye calibration.")
+HANDEYE_RESULT = Channel("handeye_result", m.HandEyeResult, 1, True, ("handeye",),
+                         "Retained: progress and result of the latest hand-eye calibration.")
+
 CHANNELS: tuple[Channel, ...] = (STATUS, HEARTBEAT, ERROR, INTENT, FSM_STATE, FSM_RESULT, MODE_COMMAND, MODE_EVENT,
-                                 FINGERTIP, MARKER, CAMERA, PREVIEW, HAND, CALIBRATION, UTTERANCE, TALK)
+                                 FINGERTIP, MARKER, CAMERA, PREVIEW, HAND, CALIBRATION, UTTERANCE, TALK,
+                                 ROBOT_STATE, ROBOT_COMMAND, ROBOT_RESULT, ESTOP, CAPTURE, ROBOT_CAMERA,
+                                 HANDEYE_START, HANDEYE_RESULT)
 
 # Broker accounts: one per service (the ACL lets each write only below nocode/v1/+/<account>/).
 SERVICES: tuple[str, ...] = ("fsm", "cli", "gui", "voice", "vision", "vision_teleop", "teaching", "teleop",
-                             "playback", "robot_bridge")
+                             "playback", "robot_bridge", "sim_robot", "handeye")

@@ -1,0 +1,253 @@
+"""MQTT ↔ backend. One worker thread owns the backend (ur_rtde objects are not thread-safe): it takes
+commands from a queue, publishes state at a steady rate, follows running moves, runs the watchdog of servo
+and jog streams, and reconnects after a loss. An emergency stop bypasses the queue."""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+
+from services.robot_bridge import safety
+from services.robot_bridge.backend import BackendRefused, BackendUnavailable, RobotBackend
+from services.robot_bridge.config import RobotBridgeSettings
+from services.robot_bridge.ur_backend import UrRtdeBackend
+from shared import topics
+from shared.bus import Bus
+from shared.messages import (EmergencyStop, Jog, MovePath, MoveTo, ResetStop, RobotCommand, RobotOutcome,
+                             RobotResult, RobotState, SafetyState, ServoTo, SetSpeedFraction, SetTcp, StopMotion)
+
+log = logging.getLogger(__name__)
+STREAMS = (ServoTo, Jog)
+
+
+def make_backend(settings: RobotBridgeSettings) -> RobotBackend:
+    return UrRtdeBackend(settings.ur.host, settings.ur.connect_timeout_s)
+
+
+class RobotBridge:
+    def __init__(self, settings: RobotBridgeSettings, bus: Bus, backend: RobotBackend | None = None):
+        self.settings, self.bus = settings, bus
+        self.backend = backend or make_backend(settings)
+        self.commands: queue.Queue[RobotCommand] = queue.Queue(maxsize=1000)
+        self.estop = threading.Event()
+        self.estop_reason = ""
+        self.stopping = threading.Event()
+        self.connected = False
+        self.last_state = None
+        self.active: RobotCommand | None = None  # the move being followed
+        self.last_waypoint: int | None = None
+        self.stream_kind: str | None = None
+        self.stream_seen = 0.0
+        self.thread = threading.Thread(target=self._run, daemon=True, name="robot-bridge")
+        bus.subscribe(topics.ROBOT_COMMAND, self._on_command)
+        bus.subscribe(topics.ESTOP, self._on_estop)
+
+    def start(self) -> None:
+        self.thread.start()
+
+    def stop(self) -> None:
+        self.stopping.set()
+        self.thread.join(timeout=5)
+
+    # ---- MQTT side (paho's thread) -----------------------------------------------------------------------
+
+    def _on_command(self, msg: RobotCommand, _topic: str) -> None:
+        try:
+            self.commands.put_nowait(msg)
+        except queue.Full:
+            self._result(msg, RobotOutcome.refused, "the bridge is overloaded")
+
+    def _on_estop(self, msg: EmergencyStop, _topic: str) -> None:
+        log.warning("emergency stop from %s: %s", msg.header.source, msg.reason)
+        self.estop_reason = f"emergency stop from {msg.header.source}: {msg.reason}"
+        self.estop.set()
+
+    def _result(self, cmd: RobotCommand, outcome: RobotOutcome, detail: str = "", waypoint: int | None = None):
+        self.bus.publish(topics.ROBOT_RESULT, RobotResult(command_id=cmd.command_id, kind=cmd.action.kind,
+                                                          outcome=outcome, detail=detail, waypoint=waypoint))
+
+    # ---- worker ----------------------------------------------------------------------------------------------
+
+    def _run(self) -> None:
+        period = 1.0 / self.settings.state_rate_hz
+        next_state = 0.0
+        while not self.stopping.is_set():
+            if not self.connected:
+                self._connect()
+                continue
+            try:
+                if self.estop.is_set():
+                    self._emergency_stop()
+                self._drain_commands(timeout=min(period, self.settings.safety.watchdog_s / 4))
+                now = time.monotonic()
+                self._watch(now)
+                if now >= next_state:
+                    self._publish_state()
+                    next_state = now + period
+            except BackendUnavailable as exc:
+                self._lost(str(exc))
+        self._disconnect()
+
+    def _connect(self) -> None:
+        try:
+            self.backend.connect()
+            self.connected = True
+            self._publish_state()
+        except BackendUnavailable as exc:
+            self._publish_offline(str(exc))
+            self.stopping.wait(self.settings.reconnect_s)
+
+    def _disconnect(self) -> None:
+        if self.connected:
+            try:
+                self.backend.stop(2.0)
+            except (BackendUnavailable, BackendRefused):
+                pass
+        self.backend.close()
+
+    def _lost(self, reason: str) -> None:
+        log.error("robot connection lost: %s", reason)
+        if self.active is not None:
+            self._result(self.active, RobotOutcome.failed, f"connection lost: {reason}")
+            self.active = None
+        self.stream_kind = None
+        self.connected = False
+        self.backend.close()
+        self._publish_offline(reason)
+
+    def _publish_offline(self, reason: str) -> None:
+        self.bus.publish(topics.ROBOT_STATE, RobotState(backend=self.backend.name, connected=False, detail=reason))
+
+    def _publish_state(self) -> None:
+        s = self.backend.state()
+        self.last_state = s
+        detail = self.estop_reason if self.estop.is_set() else ""
+        self.bus.publish(topics.ROBOT_STATE, RobotState(
+            backend=self.backend.name, connected=True, safety=s.safety, program_running=s.program_running,
+            moving=self.active is not None or self.stream_kind is not None, q=s.q, tcp_pose=s.tcp_pose,
+            tcp_speed=s.tcp_speed, speed_fraction=min(max(s.speed_fraction, 0.0), 1.0),
+            active_command=self.active.command_id if self.active else "", detail=detail))
+
+    def _emergency_stop(self) -> None:
+        """Stop now, then hold a protective stop so nothing moves until a reset."""
+        if self.last_state is not None and self.last_state.safety != SafetyState.normal and self.active is None:
+            return
+        try:
+            self.backend.stop(10.0)
+        except BackendRefused:
+            pass
+        self.backend.protective_stop()
+        if self.active is not None:
+            self._result(self.active, RobotOutcome.stopped, self.estop_reason)
+            self.active = None
+        self.stream_kind = None
+        self.last_state = self.backend.state()
+
+    def _drain_commands(self, timeout: float) -> None:
+        try:
+            cmd = self.commands.get(timeout=timeout)
+        except queue.Empty:
+            return
+        while True:
+            self._execute(cmd)
+            try:
+                cmd = self.commands.get_nowait()
+            except queue.Empty:
+                return
+
+    def _execute(self, cmd: RobotCommand) -> None:
+        action = cmd.action
+        if self.estop.is_set() and not isinstance(action, ResetStop):
+            self._result(cmd, RobotOutcome.refused, f"{self.estop_reason}; send reset_stop first")
+            return
+        state = self.last_state or self.backend.state()
+        if state.safety != SafetyState.normal and not isinstance(action, (ResetStop, StopMotion)):
+            self._result(cmd, RobotOutcome.refused, f"the robot is in {state.safety.value}; send reset_stop first")
+            return
+        try:
+            safety.check(self.settings.safety, action, state.tcp_pose)
+        except safety.Refusal as exc:
+            self._result(cmd, RobotOutcome.refused, str(exc))
+            if isinstance(action, STREAMS) and self.stream_kind is not None:
+                self._stop_motion(2.0, f"stream stopped: {exc}")
+            return
+        try:
+            self._dispatch(cmd)
+        except BackendRefused as exc:
+            self._result(cmd, RobotOutcome.failed, str(exc))
+
+    def _dispatch(self, cmd: RobotCommand) -> None:
+        a, b = cmd.action, self.backend
+        if isinstance(a, (MovePath, MoveTo)):
+            if self.active is not None or self.stream_kind is not None:
+                self._stop_motion(self.settings.safety.max_acceleration_mps2, f"replaced by {cmd.command_id}")
+            if isinstance(a, MovePath):
+                b.move_path([(w.pose, w.blend_m) for w in a.waypoints], a.speed_mps, a.acceleration_mps2, a.process)
+            else:
+                b.move_to(a.pose, a.speed_mps, a.acceleration_mps2)
+            self.active, self.last_waypoint = cmd, None
+            self._result(cmd, RobotOutcome.accepted)
+        elif isinstance(a, ServoTo):
+            self._take_stream(cmd, "servo")
+            b.servo(a.pose, a.period_s, a.lookahead_s, a.gain)
+        elif isinstance(a, Jog):
+            self._take_stream(cmd, "jog")
+            b.jog(a.twist, a.acceleration_mps2)
+        elif isinstance(a, StopMotion):
+            self._stop_motion(a.deceleration_mps2, f"stopped by {cmd.command_id}")
+            self._result(cmd, RobotOutcome.done)
+        elif isinstance(a, SetSpeedFraction):
+            b.set_speed_fraction(a.fraction)
+            self._result(cmd, RobotOutcome.done)
+        elif isinstance(a, SetTcp):
+            b.set_tcp(a.X_flange_tcp)
+            self._result(cmd, RobotOutcome.done)
+        elif isinstance(a, ResetStop):
+            detail = b.reset_stop()
+            self.estop.clear()
+            self.estop_reason = ""
+            self.last_state = b.state()
+            self._result(cmd, RobotOutcome.done, detail)
+
+    def _take_stream(self, cmd: RobotCommand, kind: str) -> None:
+        if self.active is not None:
+            self._stop_motion(self.settings.safety.max_acceleration_mps2, f"replaced by a {kind} stream")
+        if self.stream_kind is None:
+            self._result(cmd, RobotOutcome.accepted, f"{kind} stream started")
+        self.stream_kind, self.stream_seen = kind, time.monotonic()
+
+    def _stop_motion(self, deceleration: float, reason: str) -> None:
+        self.backend.stop(deceleration)
+        if self.active is not None:
+            self._result(self.active, RobotOutcome.stopped, reason)
+            self.active = None
+        self.stream_kind = None
+
+    def _watch(self, now: float) -> None:
+        if self.stream_kind is not None:
+            if now - self.stream_seen > self.settings.safety.watchdog_s:
+                kind = self.stream_kind
+                self.backend.stop(self.settings.safety.max_acceleration_mps2)
+                self.stream_kind = None
+                log.warning("%s stream quiet for %.2f s: robot stopped", kind, now - self.stream_seen)
+                self.bus.publish(topics.ROBOT_RESULT, RobotResult(
+                    command_id="watchdog", kind=kind, outcome=RobotOutcome.stopped,
+                    detail=f"no {kind} target for {self.settings.safety.watchdog_s:g} s: stopped"))
+            elif self.stream_kind == "jog" and self.last_state is not None and safety.leaving_box(
+                    self.settings.safety, self.last_state.tcp_pose, self.last_state.tcp_speed):
+                self._stop_motion(self.settings.safety.max_acceleration_mps2, "jog reached the workspace box")
+        if self.active is not None:
+            waypoint = self.backend.progress()
+            state = self.backend.state()
+            self.last_state = state
+            if state.safety != SafetyState.normal:
+                self._result(self.active, RobotOutcome.failed, f"the robot went into {state.safety.value}")
+                self.active = None
+            elif waypoint is None:
+                self._result(self.active, RobotOutcome.done)
+                self.active = None
+            elif waypoint != self.last_waypoint:
+                self.last_waypoint = waypoint
+                self._result(self.active, RobotOutcome.progress, waypoint=waypoint)

@@ -1,0 +1,87 @@
+"""The simulator as a service: the controller loop, its three TCP ports, and the robot-mounted camera
+answering capture requests over MQTT."""
+
+from __future__ import annotations
+
+import base64
+import logging
+import threading
+
+import cv2
+
+from services.sim_robot import ur10
+from services.sim_robot.config import SimRobotSettings
+from services.sim_robot.controller import Controller, to_matrix
+from services.sim_robot.servers import Ports
+from shared import topics
+from shared.bus import Bus
+from shared.config import ConfigError
+from shared.messages import CameraFrame, CaptureRequest
+
+log = logging.getLogger(__name__)
+
+
+class SimRobot:
+    """The controller and its ports, usable without a bus (tests, benchmarks)."""
+
+    def __init__(self, settings: SimRobotSettings):
+        self.settings = settings
+        self.controller = Controller(settings)
+        try:
+            self.ports = Ports(self.controller, settings.host, settings.ports.rtde, settings.ports.dashboard,
+                               settings.ports.script)
+        except OSError as exc:
+            raise ConfigError(f"cannot listen on {settings.host} (ports {settings.ports.rtde}, "
+                              f"{settings.ports.dashboard}, {settings.ports.script}): {exc.strerror}") from None
+        self.thread = threading.Thread(target=self.controller.run, daemon=True, name="controller")
+        self._world = None
+        self._world_lock = threading.Lock()
+        self.X_flange_camera = to_matrix([*settings.camera.X_flange_camera_xyz, *settings.camera.X_flange_camera_rvec])
+
+    def start(self) -> None:
+        self.thread.start()
+        self.ports.start()
+        log.info("simulated UR10 on %s (RTDE %d, dashboard %d, script %d)", self.settings.host,
+                 self.settings.ports.rtde, self.settings.ports.dashboard, self.settings.ports.script)
+
+    def stop(self) -> None:
+        self.ports.close()
+        self.controller.close()
+        if self._world is not None:
+            self._world.close()
+
+    def world(self):
+        from services.sim_robot.world import World  # pybullet only when the camera is used
+
+        if self._world is None:
+            self._world = World(self.settings.board, self.settings.target, self.settings.camera)
+        return self._world
+
+    def capture(self):
+        """RGB image of the robot camera at the arm's current joints, and K."""
+        with self.controller.lock:
+            q = self.controller.q.copy()
+        with self._world_lock:
+            world = self.world()
+            world.set_q(q)
+            return world.render(ur10.fk(q) @ self.X_flange_camera), world.intrinsics()
+
+
+class SimRobotService:
+    def __init__(self, settings: SimRobotSettings, bus: Bus):
+        self.sim = SimRobot(settings)
+        self.bus = bus
+        bus.subscribe(topics.CAPTURE, self._on_capture)
+
+    def start(self) -> None:
+        self.sim.start()
+
+    def stop(self) -> None:
+        self.sim.stop()
+
+    def _on_capture(self, msg: CaptureRequest, _topic: str) -> None:
+        image, K = self.sim.capture()
+        ok, png = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+        self.bus.publish(topics.ROBOT_CAMERA, CameraFrame(
+            request_id=msg.request_id, width=image.shape[1], height=image.shape[0],
+            K=tuple(float(v) for v in K.ravel()), png_base64=base64.b64encode(png.tobytes()).decode()))

@@ -1,0 +1,306 @@
+"""The controller's TCP ports: RTDE (30004), the dashboard (29999) and the script port (30003)."""
+
+from __future__ import annotations
+
+import logging
+import socket
+import socketserver
+import struct
+import threading
+import time
+
+from services.sim_robot import rtde_wire as w
+from services.sim_robot import ur10
+from services.sim_robot.controller import (ROBOT_RUNNING, SAFETY_NORMAL, SAFETY_PROTECTIVE, SAFETY_ROBOT_ESTOP,
+                                           Controller, to_pose)
+from services.sim_robot.urscript import ScriptError, parse
+
+log = logging.getLogger(__name__)
+CB3_MAX_HZ = 125.0
+
+
+class _Server(socketserver.ThreadingTCPServer):
+    allow_reuse_address = True
+    daemon_threads = True
+
+    def __init__(self, address, handler, controller: Controller):
+        self.controller = controller
+        self.sessions: set = set()
+        self.sessions_lock = threading.Lock()
+        super().__init__(address, handler)
+
+
+# ---- RTDE ------------------------------------------------------------------------------------------------
+
+
+def read_outputs(ctl: Controller, names: list[str]) -> list:
+    """Current values of an output recipe; call with the controller's lock held."""
+    X_flange = ur10.fk(ctl.q)
+    tcp = to_pose(X_flange @ ctl.X_flange_tcp)
+    safety = SAFETY_ROBOT_ESTOP if ctl.emergency_stop else SAFETY_PROTECTIVE if ctl.protective_stop else SAFETY_NORMAL
+    safety_bits = ((1 if safety == SAFETY_NORMAL else 0) | (ctl.protective_stop << 2)
+                   | ((ctl.emergency_stop << 6) | (ctl.emergency_stop << 7)))
+    values = {
+        "timestamp": ctl.time, "actual_q": list(ctl.q), "target_q": list(ctl.q), "actual_qd": list(ctl.qd),
+        "target_qd": list(ctl.qd), "actual_TCP_pose": tcp, "target_TCP_pose": tcp,
+        "actual_TCP_speed": list(ctl.tcp_speed), "target_TCP_speed": list(ctl.tcp_speed),
+        "actual_tool_flange_pose": to_pose(X_flange), "robot_mode": ROBOT_RUNNING, "safety_mode": safety,
+        "safety_status": safety, "joint_mode": [253] * 6, "robot_status_bits": 1 | (ctl.program_running << 1),
+        "safety_status_bits": safety_bits, "runtime_state": 2 if ctl.program_running else 1,
+        "speed_scaling": ctl.speed_fraction, "target_speed_fraction": ctl.speed_fraction,
+        "actual_digital_output_bits": ctl.digital_out, "actual_main_voltage": 48.0, "actual_robot_voltage": 48.0,
+        "joint_temperatures": [32.0] * 6, "actual_execution_time": 0.3,
+    }
+    if "elbow_position" in names:
+        values["elbow_position"] = list(ur10.fk_frames(ctl.q)[2][:3, 3])
+    out = []
+    for name in names:
+        if name in values:
+            out.append(values[name])
+        elif name.startswith(("output_int_register_", "input_int_register_")):
+            regs = ctl.out_int if name.startswith("output") else ctl.in_int
+            out.append(int(regs[int(name.rsplit("_", 1)[1])]))
+        elif name.startswith(("output_double_register_", "input_double_register_")):
+            regs = ctl.out_double if name.startswith("output") else ctl.in_double
+            out.append(float(regs[int(name.rsplit("_", 1)[1])]))
+        else:
+            t = w.OUTPUTS[name]
+            out.append([0] * w.WIDTH[t] if t in w.WIDTH else (False if t == "BOOL" else 0))
+    return out
+
+
+class RtdeSession(socketserver.BaseRequestHandler):
+    def setup(self):
+        self.request.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.send_lock = threading.Lock()
+        self.output_names: list[str] = []
+        self.output_types: list[str] = []
+        self.frequency = CB3_MAX_HZ
+        self.inputs: dict[int, tuple[list[str], list[str], struct.Struct]] = {}
+        self.claimed: set[str] = set()
+        self.streaming = threading.Event()
+        self.closed = threading.Event()
+        with self.server.sessions_lock:
+            self.server.sessions.add(self)
+
+    def finish(self):
+        self.closed.set()
+        with self.server.sessions_lock:
+            self.server.sessions.discard(self)
+
+    def _send(self, kind: int, payload: bytes = b"") -> None:
+        with self.send_lock:
+            self.request.sendall(w.package(kind, payload))
+
+    def _recv(self, n: int) -> bytes:
+        data = b""
+        while len(data) < n:
+            chunk = self.request.recv(n - len(data))
+            if not chunk:
+                raise ConnectionError("client closed the connection")
+            data += chunk
+        return data
+
+    def handle(self):
+        try:
+            while True:
+                size, kind = w.HEADER.unpack(self._recv(w.HEADER.size))
+                self._dispatch(kind, self._recv(size - w.HEADER.size))
+        except (ConnectionError, OSError):
+            pass
+        finally:
+            self.streaming.clear()
+
+    def _dispatch(self, kind: int, payload: bytes) -> None:
+        ctl = self.server.controller
+        if kind == w.REQUEST_PROTOCOL_VERSION:
+            (version,) = struct.unpack(">H", payload[:2])
+            self._send(kind, struct.pack(">B", 1 if version in (1, 2) else 0))
+        elif kind == w.GET_URCONTROL_VERSION:
+            self._send(kind, struct.pack(">IIII", *ctl.cfg.controller_version))
+        elif kind == w.SETUP_OUTPUTS:
+            (frequency,) = struct.unpack(">d", payload[:8])
+            names = [n for n in payload[8:].decode().split(",") if n]
+            types = [w.OUTPUTS.get(n, "NOT_FOUND") for n in names]
+            ok = "NOT_FOUND" not in types and 0 < frequency
+            if ok:
+                self.output_names, self.output_types = names, types
+                self.frequency = min(frequency, CB3_MAX_HZ)
+            else:
+                log.warning("RTDE output recipe refused: %s", [n for n, t in zip(names, types) if t == "NOT_FOUND"])
+            self._send(kind, struct.pack(">B", 1 if ok else 0) + ",".join(types).encode())
+        elif kind == w.SETUP_INPUTS:
+            names = [n for n in payload.decode().split(",") if n]
+            types = [w.INPUTS.get(n, "NOT_FOUND") for n in names]
+            with self.server.sessions_lock:
+                taken = set().union(*(s.claimed for s in self.server.sessions if s is not self))
+            types = ["IN_USE" if n in taken else t for n, t in zip(names, types)]
+            if "NOT_FOUND" in types or "IN_USE" in types:
+                self._send(kind, struct.pack(">B", 0) + ",".join(types).encode())
+                return
+            recipe = len(self.inputs) + 1
+            self.inputs[recipe] = (names, types, w.struct_for(types))
+            self.claimed.update(names)
+            self._send(kind, struct.pack(">B", recipe) + ",".join(types).encode())
+        elif kind == w.START:
+            ok = bool(self.output_names)
+            self._send(kind, struct.pack(">B", int(ok)))
+            if ok and not self.streaming.is_set():
+                self.streaming.set()
+                threading.Thread(target=self._stream, daemon=True, name="rtde-out").start()
+        elif kind == w.PAUSE:
+            self.streaming.clear()
+            self._send(kind, struct.pack(">B", 1))
+        elif kind == w.DATA_PACKAGE:
+            recipe = payload[0]
+            if recipe not in self.inputs:
+                log.warning("RTDE data for unknown input recipe %d", recipe)
+                return
+            names, types, fmt = self.inputs[recipe]
+            values = w.regroup(types, fmt.unpack(payload[1:1 + fmt.size]))
+            ctl.apply_inputs(dict(zip(names, values)))
+        elif kind == w.TEXT_MESSAGE:
+            pass
+        else:
+            log.warning("RTDE package type %r not understood", chr(kind))
+
+    def _stream(self) -> None:
+        ctl = self.server.controller
+        fmt = w.struct_for(self.output_types)
+        period = 1.0 / self.frequency
+        next_t = time.perf_counter()
+        while self.streaming.is_set() and not self.closed.is_set():
+            with ctl.lock:
+                values = read_outputs(ctl, self.output_names)
+            try:
+                self._send(w.DATA_PACKAGE, struct.pack(">B", 1) + fmt.pack(*w.flatten(self.output_types, values)))
+            except OSError:
+                return
+            next_t += period
+            delay = next_t - time.perf_counter()
+            if delay > 0:
+                self.closed.wait(delay)
+            else:
+                next_t = time.perf_counter()
+
+
+# ---- dashboard -------------------------------------------------------------------------------------------
+
+
+class DashboardSession(socketserver.StreamRequestHandler):
+    def handle(self):
+        ctl: Controller = self.server.controller
+        self.wfile.write(b"Connected: Universal Robots Dashboard Server\n")
+        for raw in self.rfile:
+            command = raw.decode(errors="replace").strip()
+            reply = self._answer(ctl, command)
+            try:
+                self.wfile.write((reply + "\n").encode())
+            except OSError:
+                return
+            if command == "quit":
+                return
+
+    @staticmethod
+    def _answer(ctl: Controller, command: str) -> str:
+        version = ".".join(map(str, ctl.cfg.controller_version))
+        with ctl.lock:
+            name = ctl.program.name if ctl.program else "<unnamed>"
+            safety = ("ROBOT_EMERGENCY_STOP" if ctl.emergency_stop else
+                      "PROTECTIVE_STOP" if ctl.protective_stop else "NORMAL")
+            simple = {
+                "PolyscopeVersion": f"URSoftware {version} (Jun 08 2023)",
+                "running": f"Program running: {'true' if ctl.program_running else 'false'}",
+                "robotmode": "Robotmode: RUNNING",
+                "safetymode": f"Safetymode: {safety}",
+                "safetystatus": f"Safetystatus: {safety}",
+                "programState": f"{'PLAYING' if ctl.program_running else 'STOPPED'} {name}",
+                "is in remote control": "true",
+                "get robot model": "UR10",
+                "get serial number": "2018300000",
+                "close safety popup": "closing safety popup",
+                "close popup": "closing popup",
+                "power on": "Powering on",
+                "power off": "Powering off",
+                "brake release": "Brake releasing",
+                "isProgramSaved": f"true {name}",
+                "get loaded program": f"Loaded program: {name}",
+                "quit": "Disconnected",
+            }
+            if command in simple:
+                return simple[command]
+            if command == "unlock protective stop":
+                return ctl.unlock_protective_stop()
+            if command == "stop":
+                ctl.stop_program()
+                return "Stopped"
+            if command == "pause":
+                ctl.stop_program()
+                return "Pausing program"
+            if command == "play":
+                return "Failed to execute: play"
+            if command.startswith("load "):
+                return f"File not found: {command[5:]}"
+            if command.startswith(("popup ", "addToLog ")):
+                return "showing popup" if command.startswith("popup") else "Added log message"
+        return f"could not understand: '{command}'"
+
+
+# ---- script port -------------------------------------------------------------------------------------------
+
+
+class ScriptSession(socketserver.StreamRequestHandler):
+    """Programs sent as text: `def name(): ... end` (the top-level `end` closes it), or one statement."""
+
+    def handle(self):
+        ctl: Controller = self.server.controller
+        lines: list[str] = []
+        for raw in self.rfile:
+            line = raw.decode(errors="replace").rstrip("\r\n")
+            if not lines and not line.strip():
+                continue
+            lines.append(line)
+            if lines[0].startswith("def ") and line.rstrip() != "end":
+                continue
+            text = "\n".join(lines) + "\n"
+            lines = []
+            try:
+                program = parse(text if text.startswith("def ") else f"def command():\n{text}end\n")
+            except ScriptError as exc:
+                log.error("program refused (compile error): %s", exc)
+                with ctl.lock:
+                    ctl.last_script_error = str(exc)
+                continue
+            with ctl.lock:
+                ctl.load_program(program)
+        if lines:
+            log.warning("connection closed in the middle of a program (%d lines): discarded", len(lines))
+
+
+class Ports:
+    """The three servers of one simulated controller."""
+
+    def __init__(self, controller: Controller, host: str, rtde: int, dashboard: int, script: int):
+        self.servers = [_Server((host, rtde), RtdeSession, controller),
+                        _Server((host, dashboard), DashboardSession, controller),
+                        _Server((host, script), ScriptSession, controller)]
+        self.threads = [threading.Thread(target=s.serve_forever, kwargs={"poll_interval": 0.1}, daemon=True)
+                        for s in self.servers]
+
+    def start(self) -> None:
+        for t in self.threads:
+            t.start()
+
+    def close(self) -> None:
+        for s in self.servers:
+            s.shutdown()
+            s.server_close()
+        for s in self.servers:
+            with s.sessions_lock:
+                sessions = list(s.sessions)
+            for session in sessions:
+                try:
+                    session.request.shutdown(socket.SHUT_RDWR)
+                except OSError:
+                    pass
+

@@ -1,0 +1,205 @@
+"""The real ur_rtde clients (receive, control, IO, dashboard) against the simulated UR10 over TCP."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from services.sim_robot.controller import to_matrix, to_pose
+from shared.harness import LocalBroker
+from tests.robot_support import clients, hang_guard, start_sim
+
+
+@pytest.fixture(scope="module")
+def sim(tmp_path_factory):
+    with LocalBroker.on_free_ports(tmp_path_factory.mktemp("broker")) as broker:
+        proc, host = start_sim(broker.files)
+        receive, control, io = clients(host)
+        yield host, receive, control, io, proc
+        with hang_guard():
+            control.stopScript()
+            control.disconnect()
+            io.disconnect()
+            receive.disconnect()
+        proc.stop()
+
+
+@pytest.fixture
+def rtde(sim):
+    host, receive, control, io, proc = sim
+    with hang_guard():
+        control.moveJ([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0], 1.5, 3.0)
+    return sim
+
+
+def offset(pose, dx=0.0, dy=0.0, dz=0.0):
+    return [pose[0] + dx, pose[1] + dy, pose[2] + dz, *pose[3:]]
+
+
+def eventually(check, timeout_s=1.0):
+    """The receive interface sees the controller at 125 Hz: a state change shows up a few ms later."""
+    deadline = time.monotonic() + timeout_s
+    while not check():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.002)
+    return True
+
+
+def settled(receive, n=3):
+    time.sleep(n / 125 + 0.01)
+    return receive.getActualTCPPose()
+
+
+def test_state_reads_the_controller(rtde):
+    _, receive, control, _, _ = rtde
+    q = receive.getActualQ()
+    assert np.allclose(q, [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0], atol=1e-6)
+    assert control.isProgramRunning()
+    assert not receive.isProtectiveStopped() and not receive.isEmergencyStopped()
+    pose = receive.getActualTCPPose()
+    assert np.allclose(control.getForwardKinematics(), pose, atol=1e-9)
+    assert receive.getRobotMode() == 7 and receive.getSafetyMode() == 1
+
+
+def test_movej_reaches_joint_target(rtde):
+    _, receive, control, _, _ = rtde
+    target = [0.3, -1.4, 1.3, -1.5, -1.5708, 0.2]
+    with hang_guard():
+        assert control.moveJ(target, 1.0, 2.0)
+    time.sleep(0.03)
+    assert np.allclose(receive.getActualQ(), target, atol=1e-9)
+
+
+def test_movel_final_pose_error_below_a_tenth_of_a_millimetre(rtde):
+    _, receive, control, _, _ = rtde
+    start = receive.getActualTCPPose()
+    target = offset(start, 0.08, -0.05, -0.10)
+    t0 = time.monotonic()
+    with hang_guard():
+        assert control.moveL(target, 0.25, 1.2)
+    elapsed = time.monotonic() - t0
+    error_mm = 1000 * np.linalg.norm(np.subtract(settled(receive)[:3], target[:3]))
+    assert error_mm < 0.1
+    # trapezoid at 0.25 m/s over 0.138 m: at least the cruise time, never instantaneous
+    assert elapsed > 0.138 / 0.25
+
+
+def test_path_with_blend_rounds_the_corner(rtde):
+    _, receive, control, _, _ = rtde
+    start = receive.getActualTCPPose()
+    corner = offset(start, 0.10)
+    end = offset(start, 0.10, 0.10)
+    samples = []
+    with hang_guard():
+        assert control.moveL([[*corner, 0.2, 1.0, 0.03], [*end, 0.2, 1.0, 0.0]], True)
+        deadline = time.monotonic() + 5
+        while time.monotonic() < deadline:
+            samples.append(receive.getActualTCPPose()[:3])
+            if control.getAsyncOperationProgress() < 0 and np.allclose(samples[-1], end[:3], atol=1e-6):
+                break
+            time.sleep(0.002)
+    closest_mm = 1000 * min(np.linalg.norm(np.subtract(p, corner[:3])) for p in samples)
+    assert 3.0 < closest_mm < 30.0  # cut the corner, inside the 30 mm blend zone
+    assert 1000 * np.linalg.norm(np.subtract(settled(receive)[:3], end[:3])) < 0.1
+
+
+def test_servol_stream_is_followed(rtde):
+    _, receive, control, _, _ = rtde
+    start = receive.getActualTCPPose()
+    with hang_guard():
+        for i in range(1, 126):  # one second at 125 Hz, 40 mm along y
+            t = control.initPeriod()
+            control.servoL(offset(start, dy=0.04 * i / 125), 0.5, 0.5, 1 / 125, 0.1, 300)
+            control.waitPeriod(t)
+        time.sleep(0.1)
+        control.servoStop()
+    moved = np.subtract(settled(receive)[:3], start[:3])
+    assert np.allclose(moved, [0, 0.04, 0], atol=5e-4), moved
+
+
+def test_speedl_moves_along_the_twist_until_speed_stop(rtde):
+    _, receive, control, _, _ = rtde
+    start = receive.getActualTCPPose()
+    with hang_guard():
+        control.speedL([0.0, 0.0, 0.05, 0, 0, 0], 0.5, 0.0)
+        time.sleep(0.5)
+        control.speedStop()
+    time.sleep(0.2)
+    moved = np.subtract(settled(receive)[:3], start[:3])
+    assert 0.01 < moved[2] < 0.03 and abs(moved[0]) < 1e-4 and abs(moved[1]) < 1e-4
+    assert np.allclose(receive.getActualTCPSpeed(), 0, atol=1e-9)
+
+
+def test_async_move_then_stopl_stops_short(rtde):
+    _, receive, control, _, _ = rtde
+    start = receive.getActualTCPPose()
+    target = offset(start, dz=-0.3)
+    with hang_guard():
+        assert control.moveL(target, 0.2, 1.0, True)
+        assert control.getAsyncOperationProgress() >= 0
+        time.sleep(0.4)
+        control.stopL(2.0)
+    time.sleep(0.05)
+    assert control.getAsyncOperationProgress() < 0
+    travelled = start[2] - settled(receive)[2]
+    assert 0.02 < travelled < 0.2
+
+
+def test_unreachable_pose_is_a_protective_stop_until_released(rtde):
+    _, receive, control, _, _ = rtde
+    far = offset(receive.getActualTCPPose(), 0.0, 0.0, 1.2)  # 1.2 m above: beyond the arm's reach
+    with hang_guard():
+        assert control.moveL(far, 0.25, 1.2) is False
+        assert eventually(receive.isProtectiveStopped)
+        assert not control.isProgramRunning()
+        import dashboard_client
+        dash = dashboard_client.DashboardClient(rtde[0])
+        dash.connect()
+        assert dash.safetystatus() == "Safetystatus: PROTECTIVE_STOP"
+        dash.unlockProtectiveStop()
+        assert dash.safetystatus() == "Safetystatus: NORMAL"
+        dash.disconnect()
+        assert control.reuploadScript()
+        deadline = time.monotonic() + 5
+        while not control.isProgramRunning() and time.monotonic() < deadline:
+            time.sleep(0.01)
+    assert not receive.isProtectiveStopped()
+    with hang_guard():
+        assert control.moveL(offset(receive.getActualTCPPose(), dz=-0.01), 0.1, 1.0)
+
+
+def test_standard_digital_output_through_the_io_interface(rtde):
+    _, receive, _, io, _ = rtde
+    with hang_guard():
+        assert io.setStandardDigitalOut(3, True)
+        time.sleep(0.05)
+        assert receive.getDigitalOutState(3)
+        assert io.setStandardDigitalOut(3, False)
+        time.sleep(0.05)
+        assert not receive.getDigitalOutState(3)
+
+
+def test_set_tcp_moves_the_reported_tool_point(rtde):
+    _, receive, control, _, _ = rtde
+    flange = receive.getActualTCPPose()
+    with hang_guard():
+        assert control.setTcp([0, 0, 0.1, 0, 0, 0])
+        time.sleep(0.05)
+        expected = to_pose(to_matrix(flange) @ to_matrix([0, 0, 0.1, 0, 0, 0]))
+        assert np.allclose(receive.getActualTCPPose(), expected, atol=1e-9)
+        assert control.setTcp([0, 0, 0, 0, 0, 0])
+
+
+def test_a_second_client_connects_after_a_clean_disconnect(rtde):
+    import rtde_receive
+    host = rtde[0]
+    with hang_guard():
+        other = rtde_receive.RTDEReceiveInterface(host)
+        assert other.isConnected()
+        other.disconnect()
+        again = rtde_receive.RTDEReceiveInterface(host)
+        assert len(again.getActualQ()) == 6
+        again.disconnect()
