@@ -1,6 +1,7 @@
 # nocode-hrc on the industrial PC: `make broker-setup` once (generates the accounts), then `docker compose up`.
 # Profiles: (none) broker + controller; `sim` adds the simulated side (cameras played from recordings, the
-# scripted demo session); `hardware` the live drivers (RealSense cameras by serial; the robot joins later).
+# scripted demo session, the simulated UR10); `hardware` the live drivers (RealSense cameras by serial, the
+# UR10 at $ROBOT_IP).
 # Every service here is also in the Procfile (the path without Docker).
 
 x-service: &service
@@ -36,6 +37,17 @@ x-vision: &vision
   restart: unless-stopped
   environment:
     NOCODE_CELL: ${NOCODE_CELL:-cell1}
+
+x-robot: &robot
+  <<: *service
+  build:
+    context: .
+    dockerfile: docker/service.Dockerfile
+    args:
+      EXTRAS: robot
+  image: nocode-hrc/robot:latest
+  depends_on: [broker]
+  restart: unless-stopped
 
 services:
   broker:
@@ -126,6 +138,71 @@ services:
     secrets:
       - {source: voice, target: voice.password}
 
+  # the simulated UR10: its RTDE, dashboard and script ports on the compose network (host sim_robot)
+  sim_robot:
+    <<: *robot
+    command: ["python", "-m", "services.sim_robot"]
+    profiles: [sim]
+    environment:
+      NOCODE_CELL: ${NOCODE_CELL:-cell1}
+      NOCODE_HOST: 0.0.0.0
+    secrets:
+      - {source: sim_robot, target: sim_robot.password}
+
+  # the only door to a robot: the simulator (`sim`) or the real UR10 (`hardware`, ROBOT_IP)
+  robot_bridge:
+    <<: *robot
+    command: ["python", "-m", "services.robot_bridge"]
+    profiles: [sim]
+    environment:
+      NOCODE_CELL: ${NOCODE_CELL:-cell1}
+      NOCODE_UR__HOST: sim_robot
+    secrets:
+      - {source: robot_bridge, target: robot_bridge.password}
+
+  robot_bridge-live:
+    <<: *robot
+    command: ["python", "-m", "services.robot_bridge"]
+    profiles: [hardware]
+    environment:
+      NOCODE_CELL: ${NOCODE_CELL:-cell1}
+      NOCODE_UR__HOST: ${ROBOT_IP:-}
+    secrets:
+      - {source: robot_bridge, target: robot_bridge.password}
+
+  # hand-eye calibration; writes config/robot_calibration.yaml
+  handeye:
+    <<: *robot
+    command: ["python", "-m", "services.handeye"]
+    profiles: [sim]
+    volumes:
+      - ./config:/app/config
+    secrets:
+      - {source: handeye, target: handeye.password}
+
+  handeye-live:
+    <<: *robot
+    build:
+      context: .
+      dockerfile: docker/service.Dockerfile
+      args:
+        EXTRAS: robot,vision
+        APT_PACKAGES: libusb-1.0-0
+    image: nocode-hrc/robot-vision:latest
+    command: ["python", "-m", "services.handeye"]
+    profiles: [hardware]
+    privileged: true            # USB access to the robot-mounted RealSense
+    volumes:
+      - /dev/bus/usb:/dev/bus/usb
+      - ./config:/app/config
+    environment:
+      NOCODE_CELL: ${NOCODE_CELL:-cell1}
+      NOCODE_CAMERA__SOURCE: realsense
+      NOCODE_CAMERA__SERIAL: ${ROBOT_CAMERA_SERIAL:-}
+      NOCODE_PLAN__BOARD_HINT: "null"
+    secrets:
+      - {source: handeye, target: handeye.password}
+
   demo:
     <<: *service
     profiles: [sim]
@@ -144,3 +221,6 @@ secrets:
   vision: {file: ./build/broker/secrets/vision.password}
   vision_teleop: {file: ./build/broker/secrets/vision_teleop.password}
   voice: {file: ./build/broker/secrets/voice.password}
+  sim_robot: {file: ./build/broker/secrets/sim_robot.password}
+  robot_bridge: {file: ./build/broker/secrets/robot_bridge.password}
+  handeye: {file: ./build/broker/secrets/handeye.password}

@@ -9,7 +9,8 @@ commands:
   teaching_mode:      {phrases: ["teaching mode", "teach mode", "start teaching"], description: "Teach points and paths by pointing"}
   teleoperation_mode: {phrases: ["teleoperation mode", "teleoperation", "remote control"], description: "Move the robot with your hand"}
   playback_mode:      {phrases: ["playback mode", "replay mode"], description: "Play a taught program on the robot"}
-  calibrate:          {phrases: ["calibrate", "calibrate finger"], description: "Calibrate your fingertip offset on the marker"}
+  robot_calibration_mode: {phrases: ["robot calibration", "hand eye calibration"], description: "Calibrate the robot camera (hand-eye) and find the target"}
+  calibrate:          {phrases: ["calibrate", "calibrate finger"], description: "Teaching: calibrate your fingertip offset; robot calibration: run the hand-eye calibration"}
   take_point:         {phrases: ["take point", "get point", "take", "get"], description: "Register the point under your fingertip"}
   begin:              {phrases: ["begin spline", "begin", "start spline"], description: "Start recording a path"}
   end:                {phrases: ["end spline", "end", "finish spline"], description: "Finish recording the path"}

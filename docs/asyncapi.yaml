@@ -110,6 +110,7 @@ channels:
         - teaching
         - teleop
         - playback
+        - handeye
     messages:
       ModeEvent:
         $ref: '#/components/messages/ModeEvent'
@@ -220,6 +221,111 @@ channels:
     messages:
       TalkButton:
         $ref: '#/components/messages/TalkButton'
+  robot_state:
+    address: nocode/v1/{cell}/{service}/robot_state
+    description: The robot's joints, TCP pose, safety and program state at a steady rate.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - robot_bridge
+    messages:
+      RobotState:
+        $ref: '#/components/messages/RobotState'
+  robot_command:
+    address: nocode/v1/{cell}/{service}/robot_command
+    description: A motion or setting for the robot bridge (path, pose, servo, jog, stop, speed, TCP).
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - teleop
+        - playback
+        - handeye
+        - cli
+    messages:
+      RobotCommand:
+        $ref: '#/components/messages/RobotCommand'
+  robot_result:
+    address: nocode/v1/{cell}/{service}/robot_result
+    description: 'What became of a robot command: accepted, progress, done, refused, failed, stopped.'
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - robot_bridge
+    messages:
+      RobotResult:
+        $ref: '#/components/messages/RobotResult'
+  estop:
+    address: nocode/v1/{cell}/{service}/estop
+    description: 'Emergency stop: the bridge stops the robot at once and refuses motion until a reset.'
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+    messages:
+      EmergencyStop:
+        $ref: '#/components/messages/EmergencyStop'
+  capture:
+    address: nocode/v1/{cell}/{service}/capture
+    description: Ask the robot-mounted camera for a still.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - handeye
+    messages:
+      CaptureRequest:
+        $ref: '#/components/messages/CaptureRequest'
+  robot_camera:
+    address: nocode/v1/{cell}/{service}/robot_camera
+    description: A lossless still of the robot-mounted camera, answering a capture request.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - sim_robot
+    messages:
+      CameraFrame:
+        $ref: '#/components/messages/CameraFrame'
+  handeye_start:
+    address: nocode/v1/{cell}/{service}/handeye_start
+    description: Start a hand-eye calibration directly (the FSM's robot_calibration mode is the other way).
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - cli
+    messages:
+      HandEyeStart:
+        $ref: '#/components/messages/HandEyeStart'
+  handeye_result:
+    address: nocode/v1/{cell}/{service}/handeye_result
+    description: 'Retained: progress and result of the latest hand-eye calibration.'
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - handeye
+    messages:
+      HandEyeResult:
+        $ref: '#/components/messages/HandEyeResult'
 operations:
   publish_status:
     action: send
@@ -381,6 +487,86 @@ operations:
       mqtt:
         qos: 1
         retain: false
+  publish_robot_state:
+    action: send
+    channel:
+      $ref: '#/channels/robot_state'
+    messages:
+    - $ref: '#/channels/robot_state/messages/RobotState'
+    bindings:
+      mqtt:
+        qos: 0
+        retain: false
+  publish_robot_command:
+    action: send
+    channel:
+      $ref: '#/channels/robot_command'
+    messages:
+    - $ref: '#/channels/robot_command/messages/RobotCommand'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_robot_result:
+    action: send
+    channel:
+      $ref: '#/channels/robot_result'
+    messages:
+    - $ref: '#/channels/robot_result/messages/RobotResult'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_estop:
+    action: send
+    channel:
+      $ref: '#/channels/estop'
+    messages:
+    - $ref: '#/channels/estop/messages/EmergencyStop'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_capture:
+    action: send
+    channel:
+      $ref: '#/channels/capture'
+    messages:
+    - $ref: '#/channels/capture/messages/CaptureRequest'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_robot_camera:
+    action: send
+    channel:
+      $ref: '#/channels/robot_camera'
+    messages:
+    - $ref: '#/channels/robot_camera/messages/CameraFrame'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_handeye_start:
+    action: send
+    channel:
+      $ref: '#/channels/handeye_start'
+    messages:
+    - $ref: '#/channels/handeye_start/messages/HandEyeStart'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
+  publish_handeye_result:
+    action: send
+    channel:
+      $ref: '#/channels/handeye_result'
+    messages:
+    - $ref: '#/channels/handeye_result/messages/HandEyeResult'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: true
 components:
   messages:
     ServiceStatus:
@@ -479,6 +665,54 @@ components:
       contentType: application/json
       payload:
         $ref: '#/components/schemas/TalkButton'
+    RobotState:
+      name: RobotState
+      title: RobotState
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/RobotState'
+    RobotCommand:
+      name: RobotCommand
+      title: RobotCommand
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/RobotCommand'
+    RobotResult:
+      name: RobotResult
+      title: RobotResult
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/RobotResult'
+    EmergencyStop:
+      name: EmergencyStop
+      title: EmergencyStop
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/EmergencyStop'
+    CaptureRequest:
+      name: CaptureRequest
+      title: CaptureRequest
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/CaptureRequest'
+    CameraFrame:
+      name: CameraFrame
+      title: CameraFrame
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/CameraFrame'
+    HandEyeStart:
+      name: HandEyeStart
+      title: HandEyeStart
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/HandEyeStart'
+    HandEyeResult:
+      name: HandEyeResult
+      title: HandEyeResult
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/HandEyeResult'
   schemas:
     Availability:
       enum:
@@ -530,6 +764,49 @@ components:
       - ok
       title: CalibrationResult
       type: object
+    CameraFrame:
+      additionalProperties: false
+      description: A lossless still of the robot-mounted camera with its intrinsics (K row-major, no distortion).
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        request_id:
+          title: Request Id
+          type: string
+        width:
+          exclusiveMinimum: 0
+          title: Width
+          type: integer
+        height:
+          exclusiveMinimum: 0
+          title: Height
+          type: integer
+        K:
+          maxItems: 9
+          minItems: 9
+          prefixItems:
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          title: K
+          type: array
+        png_base64:
+          title: Png Base64
+          type: string
+      required:
+      - request_id
+      - width
+      - height
+      - K
+      - png_base64
+      title: CameraFrame
+      type: object
     CameraState:
       enum:
       - starting
@@ -565,6 +842,20 @@ components:
       - state
       title: CameraStatus
       type: object
+    CaptureRequest:
+      additionalProperties: false
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        request_id:
+          maxLength: 64
+          minLength: 1
+          title: Request Id
+          type: string
+      required:
+      - request_id
+      title: CaptureRequest
+      type: object
     Command:
       enum:
       - help
@@ -572,6 +863,7 @@ components:
       - teaching_mode
       - teleoperation_mode
       - playback_mode
+      - robot_calibration_mode
       - calibrate
       - take_point
       - begin
@@ -607,6 +899,20 @@ components:
       - phrases
       - description
       title: CommandHelp
+      type: object
+    EmergencyStop:
+      additionalProperties: false
+      description: Any service (or button) may publish it; the bridge stops the robot at once, whatever it is doing.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        reason:
+          maxLength: 200
+          title: Reason
+          type: string
+      required:
+      - reason
+      title: EmergencyStop
       type: object
     ErrorReport:
       additionalProperties: false
@@ -760,6 +1066,137 @@ components:
       - allowed_commands
       - since
       title: FsmState
+      type: object
+    HandEyeMethod:
+      additionalProperties: false
+      properties:
+        method:
+          title: Method
+          type: string
+        X_tcp_camera:
+          maxItems: 6
+          minItems: 6
+          prefixItems:
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          title: X Tcp Camera
+          type: array
+        residual_mm:
+          description: RMS spread of the board pose in the base frame over views.
+          minimum: 0
+          title: Residual Mm
+          type: number
+        residual_deg:
+          minimum: 0
+          title: Residual Deg
+          type: number
+        agrees:
+          description: Within tolerance of the methods' consensus.
+          title: Agrees
+          type: boolean
+      required:
+      - method
+      - X_tcp_camera
+      - residual_mm
+      - residual_deg
+      - agrees
+      title: HandEyeMethod
+      type: object
+    HandEyeResult:
+      additionalProperties: false
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        ok:
+          title: Ok
+          type: boolean
+        reason:
+          default: ''
+          title: Reason
+          type: string
+        views_used:
+          default: 0
+          minimum: 0
+          title: Views Used
+          type: integer
+        views_rejected:
+          default: 0
+          minimum: 0
+          title: Views Rejected
+          type: integer
+        methods:
+          items:
+            $ref: '#/components/schemas/HandEyeMethod'
+          title: Methods
+          type: array
+        chosen:
+          default: ''
+          title: Chosen
+          type: string
+        X_tcp_camera:
+          anyOf:
+          - maxItems: 6
+            minItems: 6
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          title: X Tcp Camera
+        X_base_target:
+          anyOf:
+          - maxItems: 6
+            minItems: 6
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          title: X Base Target
+        base_target_spread_mm:
+          default: 0.0
+          minimum: 0
+          title: Base Target Spread Mm
+          type: number
+        saved_to:
+          default: ''
+          title: Saved To
+          type: string
+        progress:
+          default: ''
+          title: Progress
+          type: string
+      required:
+      - ok
+      title: HandEyeResult
+      type: object
+    HandEyeStart:
+      additionalProperties: false
+      description: Start a hand-eye calibration; `views` rotation-rich poses around the board.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        views:
+          default: 15
+          maximum: 60
+          minimum: 5
+          title: Views
+          type: integer
+      title: HandEyeStart
       type: object
     HandPosition:
       additionalProperties: false
@@ -931,6 +1368,37 @@ components:
       - keyboard
       title: IntentSource
       type: string
+    Jog:
+      additionalProperties: false
+      description: A TCP twist in the base frame; repeated while jogging (the watchdog stops a quiet stream).
+      properties:
+        kind:
+          const: jog
+          default: jog
+          title: Kind
+          type: string
+        twist:
+          maxItems: 6
+          minItems: 6
+          prefixItems:
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          title: Twist
+          type: array
+        acceleration_mps2:
+          default: 0.5
+          exclusiveMinimum: 0
+          maximum: 5.0
+          title: Acceleration Mps2
+          type: number
+      required:
+      - twist
+      title: Jog
+      type: object
     MarkerStatus:
       additionalProperties: false
       description: 'Retained: the target frame the vision service uses.'
@@ -994,6 +1462,7 @@ components:
       - teaching
       - teleoperation
       - playback
+      - robot_calibration
       title: Mode
       type: string
     ModeCommand:
@@ -1053,6 +1522,79 @@ components:
       - event
       title: ModeEvent
       type: object
+    MovePath:
+      additionalProperties: false
+      description: Linear moves through waypoints (movel, or process-speed movep), blended where a radius is given.
+      properties:
+        kind:
+          const: move_path
+          default: move_path
+          title: Kind
+          type: string
+        waypoints:
+          items:
+            $ref: '#/components/schemas/Waypoint'
+          maxItems: 2000
+          minItems: 1
+          title: Waypoints
+          type: array
+        speed_mps:
+          exclusiveMinimum: 0
+          maximum: 3.0
+          title: Speed Mps
+          type: number
+        acceleration_mps2:
+          exclusiveMinimum: 0
+          maximum: 15.0
+          title: Acceleration Mps2
+          type: number
+        process:
+          default: false
+          description: 'movep: constant tool speed through the blends.'
+          title: Process
+          type: boolean
+      required:
+      - waypoints
+      - speed_mps
+      - acceleration_mps2
+      title: MovePath
+      type: object
+    MoveTo:
+      additionalProperties: false
+      properties:
+        kind:
+          const: move_to
+          default: move_to
+          title: Kind
+          type: string
+        pose:
+          maxItems: 6
+          minItems: 6
+          prefixItems:
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          title: Pose
+          type: array
+        speed_mps:
+          exclusiveMinimum: 0
+          maximum: 3.0
+          title: Speed Mps
+          type: number
+        acceleration_mps2:
+          exclusiveMinimum: 0
+          maximum: 15.0
+          title: Acceleration Mps2
+          type: number
+      required:
+      - pose
+      - speed_mps
+      - acceleration_mps2
+      title: MoveTo
+      type: object
     Outcome:
       enum:
       - accepted
@@ -1088,6 +1630,193 @@ components:
       - jpeg_base64
       title: PreviewImage
       type: object
+    ResetStop:
+      additionalProperties: false
+      description: Release a protective stop (after the cause is gone) and restart the control program.
+      properties:
+        kind:
+          const: reset_stop
+          default: reset_stop
+          title: Kind
+          type: string
+      title: ResetStop
+      type: object
+    RobotCommand:
+      additionalProperties: false
+      description: A command for the robot bridge, the only door to a robot.
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        command_id:
+          maxLength: 64
+          minLength: 1
+          title: Command Id
+          type: string
+        action:
+          discriminator:
+            mapping:
+              jog: '#/components/schemas/Jog'
+              move_path: '#/components/schemas/MovePath'
+              move_to: '#/components/schemas/MoveTo'
+              reset_stop: '#/components/schemas/ResetStop'
+              servo: '#/components/schemas/ServoTo'
+              set_tcp: '#/components/schemas/SetTcp'
+              speed_fraction: '#/components/schemas/SetSpeedFraction'
+              stop: '#/components/schemas/StopMotion'
+            propertyName: kind
+          oneOf:
+          - $ref: '#/components/schemas/MovePath'
+          - $ref: '#/components/schemas/MoveTo'
+          - $ref: '#/components/schemas/ServoTo'
+          - $ref: '#/components/schemas/Jog'
+          - $ref: '#/components/schemas/StopMotion'
+          - $ref: '#/components/schemas/SetSpeedFraction'
+          - $ref: '#/components/schemas/SetTcp'
+          - $ref: '#/components/schemas/ResetStop'
+          title: Action
+      required:
+      - command_id
+      - action
+      title: RobotCommand
+      type: object
+    RobotOutcome:
+      enum:
+      - accepted
+      - progress
+      - done
+      - refused
+      - failed
+      - stopped
+      title: RobotOutcome
+      type: string
+    RobotResult:
+      additionalProperties: false
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        command_id:
+          title: Command Id
+          type: string
+        kind:
+          title: Kind
+          type: string
+        outcome:
+          $ref: '#/components/schemas/RobotOutcome'
+        detail:
+          default: ''
+          title: Detail
+          type: string
+        waypoint:
+          anyOf:
+          - minimum: 0
+            type: integer
+          - type: 'null'
+          default: null
+          description: Index of the waypoint the path heads for.
+          title: Waypoint
+      required:
+      - command_id
+      - kind
+      - outcome
+      title: RobotResult
+      type: object
+    RobotState:
+      additionalProperties: false
+      description: The robot as the bridge sees it, at a steady rate (QoS 0).
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        backend:
+          title: Backend
+          type: string
+        connected:
+          title: Connected
+          type: boolean
+        safety:
+          $ref: '#/components/schemas/SafetyState'
+          default: normal
+        program_running:
+          default: false
+          title: Program Running
+          type: boolean
+        moving:
+          default: false
+          title: Moving
+          type: boolean
+        q:
+          anyOf:
+          - maxItems: 6
+            minItems: 6
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          description: Joint angles, rad.
+          title: Q
+        tcp_pose:
+          anyOf:
+          - maxItems: 6
+            minItems: 6
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          description: X_base_tcp as a pose.
+          title: Tcp Pose
+        tcp_speed:
+          anyOf:
+          - maxItems: 6
+            minItems: 6
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          - type: 'null'
+          default: null
+          description: TCP twist in the base frame, m/s and rad/s.
+          title: Tcp Speed
+        speed_fraction:
+          default: 1.0
+          maximum: 1
+          minimum: 0
+          title: Speed Fraction
+          type: number
+        active_command:
+          default: ''
+          title: Active Command
+          type: string
+        detail:
+          default: ''
+          title: Detail
+          type: string
+      required:
+      - backend
+      - connected
+      title: RobotState
+      type: object
+    SafetyState:
+      enum:
+      - normal
+      - protective_stop
+      - emergency_stop
+      title: SafetyState
+      type: string
     ServiceEvent:
       description: What a mode service reports back that changes the FSM's sub-state (not sayable by a user).
       enum:
@@ -1118,6 +1847,107 @@ components:
       - service
       - availability
       title: ServiceStatus
+      type: object
+    ServoTo:
+      additionalProperties: false
+      description: One target of a servo stream (teleoperation); the stream must keep coming or the watchdog stops
+        it.
+      properties:
+        kind:
+          const: servo
+          default: servo
+          title: Kind
+          type: string
+        pose:
+          maxItems: 6
+          minItems: 6
+          prefixItems:
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          title: Pose
+          type: array
+        period_s:
+          default: 0.008
+          maximum: 0.2
+          minimum: 0.002
+          title: Period S
+          type: number
+        lookahead_s:
+          default: 0.1
+          maximum: 0.2
+          minimum: 0.03
+          title: Lookahead S
+          type: number
+        gain:
+          default: 300.0
+          maximum: 2000
+          minimum: 100
+          title: Gain
+          type: number
+      required:
+      - pose
+      title: ServoTo
+      type: object
+    SetSpeedFraction:
+      additionalProperties: false
+      properties:
+        kind:
+          const: speed_fraction
+          default: speed_fraction
+          title: Kind
+          type: string
+        fraction:
+          maximum: 1.0
+          minimum: 0.0
+          title: Fraction
+          type: number
+      required:
+      - fraction
+      title: SetSpeedFraction
+      type: object
+    SetTcp:
+      additionalProperties: false
+      properties:
+        kind:
+          const: set_tcp
+          default: set_tcp
+          title: Kind
+          type: string
+        X_flange_tcp:
+          maxItems: 6
+          minItems: 6
+          prefixItems:
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          title: X Flange Tcp
+          type: array
+      required:
+      - X_flange_tcp
+      title: SetTcp
+      type: object
+    StopMotion:
+      additionalProperties: false
+      properties:
+        kind:
+          const: stop
+          default: stop
+          title: Kind
+          type: string
+        deceleration_mps2:
+          default: 2.0
+          exclusiveMinimum: 0
+          maximum: 15.0
+          title: Deceleration Mps2
+          type: number
+      title: StopMotion
       type: object
     TalkButton:
       additionalProperties: false
@@ -1199,3 +2029,29 @@ components:
       - cancelled
       title: UtteranceOutcome
       type: string
+    Waypoint:
+      additionalProperties: false
+      properties:
+        pose:
+          maxItems: 6
+          minItems: 6
+          prefixItems:
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          - type: number
+          title: Pose
+          type: array
+        blend_m:
+          default: 0.0
+          description: Blend radius at this waypoint (0 = stop here).
+          maximum: 0.5
+          minimum: 0
+          title: Blend M
+          type: number
+      required:
+      - pose
+      title: Waypoint
+      type: object

@@ -37,6 +37,9 @@ def percentile(values: list[float], q: float) -> float:
     return statistics.quantiles(values, n=1000, method="inclusive")[round(q * 10) - 1]
 
 
+ALIASES = {"robot": "sim_robot"}  # make bench-robot: the robot side is benchmarked against the simulator
+
+
 def discover() -> list[str]:
     return sorted(p.parent.name for p in (REPO_ROOT / "services").glob("*/bench.py"))
 
@@ -61,7 +64,7 @@ def merge_into_json(metrics: list[Metric]) -> dict[str, float]:
 
 
 def main(argv: list[str]) -> int:
-    names = argv or discover()
+    names = [ALIASES.get(n, n) for n in argv] or discover()
     unknown = [n for n in names if n not in discover()]
     if unknown:
         print(f"bench: no benchmark for {', '.join(unknown)} (have: {', '.join(discover())})", file=sys.stderr)

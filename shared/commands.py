@@ -12,6 +12,7 @@ class Mode(StrEnum):
     teaching = "teaching"
     teleoperation = "teleoperation"
     playback = "playback"
+    robot_calibration = "robot_calibration"
 
 
 class Command(StrEnum):
@@ -22,7 +23,8 @@ class Command(StrEnum):
     teaching_mode = "teaching_mode"
     teleoperation_mode = "teleoperation_mode"
     playback_mode = "playback_mode"
-    # teaching
+    robot_calibration_mode = "robot_calibration_mode"
+    # teaching (finger offset) and robot calibration (hand-eye)
     calibrate = "calibrate"
     take_point = "take_point"
     begin = "begin"

@@ -59,7 +59,7 @@ class Channel:
 
 EVERY_SERVICE = ("*",)
 INTENT_SOURCES = ("voice", "gui", "cli")
-MODE_SERVICES = ("teaching", "teleop", "playback")
+MODE_SERVICES = ("teaching", "teleop", "playback", "handeye")
 
 STATUS = Channel("status", m.ServiceStatus, 1, True, EVERY_SERVICE,
                  "Retained online/offline of a service; `offline` is its last will.")
@@ -109,8 +109,8 @@ CAPTURE = Channel("capture", m.CaptureRequest, 1, False, ("handeye",),
                   "Ask the robot-mounted camera for a still.")
 ROBOT_CAMERA = Channel("robot_camera", m.CameraFrame, 1, False, ("sim_robot",),
                        "A lossless still of the robot-mounted camera, answering a capture request.")
-HANDEYE_START = Channel("handeye_start", m.HandEyeStart, 1, False, ("fsm", "cli"),
-                        "Start a hand-eye calibration.")
+HANDEYE_START = Channel("handeye_start", m.HandEyeStart, 1, False, ("cli",),
+                        "Start a hand-eye calibration directly (the FSM's robot_calibration mode is the other way).")
 HANDEYE_RESULT = Channel("handeye_result", m.HandEyeResult, 1, True, ("handeye",),
                          "Retained: progress and result of the latest hand-eye calibration.")
 

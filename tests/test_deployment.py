@@ -42,8 +42,10 @@ def test_compose_file_is_valid():
     for name, service in services.items():
         for profile in service.get("profiles", ["(always)"]):
             by_profile.setdefault(profile, set()).add(name)
-    assert by_profile == {"(always)": {"broker", "fsm"}, "sim": {"vision", "vision_teleop", "voice", "demo"},
-                          "hardware": {"vision-live", "vision_teleop-live", "voice-live"}}
+    assert by_profile == {"(always)": {"broker", "fsm"},
+                          "sim": {"vision", "vision_teleop", "voice", "demo", "sim_robot", "robot_bridge", "handeye"},
+                          "hardware": {"vision-live", "vision_teleop-live", "voice-live", "robot_bridge-live",
+                                       "handeye-live"}}
 
 
 def test_every_compose_command_is_a_real_entry_point_with_an_account():

@@ -12,10 +12,12 @@ IDLE = ("idle", "idle")
 T_READY, T_REC, T_CAL = ("teaching", "ready"), ("teaching", "recording"), ("teaching", "calibrating")
 O_FREE, O_TRANS, O_ROT = ("teleoperation", "unlocked"), ("teleoperation", "translating"), ("teleoperation", "rotating")
 P_READY, P_PLAY = ("playback", "ready"), ("playback", "playing")
+R_READY, R_RUN = ("robot_calibration", "ready"), ("robot_calibration", "running")
 
 # state -> {trigger: next state}; `help` is allowed everywhere and changes nothing.
 TABLE = {
-    IDLE: {C.home: IDLE, C.teaching_mode: T_READY, C.teleoperation_mode: O_FREE, C.playback_mode: P_READY},
+    IDLE: {C.home: IDLE, C.teaching_mode: T_READY, C.teleoperation_mode: O_FREE, C.playback_mode: P_READY,
+           C.robot_calibration_mode: R_READY},
     T_READY: {C.home: IDLE, C.calibrate: T_CAL, C.take_point: T_READY, C.delete: T_READY, C.begin: T_REC},
     T_REC: {C.home: IDLE, C.end: T_READY, E.recording_interrupted: T_READY, E.command_failed: T_READY},
     T_CAL: {C.home: IDLE, E.calibration_finished: T_READY, E.command_failed: T_READY},
@@ -28,13 +30,16 @@ TABLE = {
               C.set_blend: P_READY, C.dry_run: P_READY, C.play: P_PLAY, C.stop: P_READY},
     P_PLAY: {C.home: IDLE, C.stop: P_READY, C.set_speed: P_PLAY, E.playback_finished: P_READY,
              E.command_failed: P_READY},
+    R_READY: {C.home: IDLE, C.calibrate: R_RUN, C.stop: R_READY},
+    R_RUN: {C.home: IDLE, C.stop: R_READY, E.calibration_finished: R_READY, E.command_failed: R_READY},
 }
 
 # how to reach each state from idle
 PATHS = {IDLE: [], T_READY: [C.teaching_mode], T_REC: [C.teaching_mode, C.begin],
          T_CAL: [C.teaching_mode, C.calibrate], O_FREE: [C.teleoperation_mode],
          O_TRANS: [C.teleoperation_mode, C.lock], O_ROT: [C.teleoperation_mode, C.lock, C.switch],
-         P_READY: [C.playback_mode], P_PLAY: [C.playback_mode, C.play]}
+         P_READY: [C.playback_mode], P_PLAY: [C.playback_mode, C.play],
+         R_READY: [C.robot_calibration_mode], R_RUN: [C.robot_calibration_mode, C.calibrate]}
 
 TRIGGERS = [*C, *E]
 

@@ -21,7 +21,8 @@ def test_new_subscriber_gets_the_retained_state_and_status(fsm, client):
     state = late.wait_for(FsmState)
     assert (state.mode, state.sub_state) == (Mode.idle, "idle")
     assert set(state.allowed_commands) == {Command.help, Command.home, Command.teaching_mode,
-                                           Command.teleoperation_mode, Command.playback_mode}
+                                           Command.teleoperation_mode, Command.playback_mode,
+                                           Command.robot_calibration_mode}
     assert late.wait_for(ServiceStatus).availability == "online"
 
 

@@ -3,6 +3,9 @@
   nocode say "take point"     send one command, print the FSM's answer (exit 1 if it was refused)
   nocode prompt               type commands at a prompt
   nocode state                print the current state
+  nocode robot state|square|stop|estop|reset|handeye
+                              the robot bridge: its state, a small square path, stop, emergency stop,
+                              release a stop, hand-eye calibration
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import sys
 from services.cli.client import IntentClient, NoAnswer
 from services.cli.config import CliSettings
 from services.cli.render import result_lines, state_line
+from services.cli.robot import RobotClient, handeye_lines, state_text
 from shared.bus import BusError
 from shared.config import ConfigError, load_settings
 from shared.messages import Outcome
@@ -39,6 +43,29 @@ def _prompt(client: IntentClient) -> int:
     return 0
 
 
+def _robot(args, settings: CliSettings) -> int:
+    with RobotClient(settings.bus, settings.cell, timeout_s=max(settings.reply_timeout_s, 10.0)) as robot:
+        if args.robot_action == "estop":
+            robot.estop(" ".join(args.reason) or "keyboard")
+            print("emergency stop sent")
+            return 0
+        print(state_text(robot.wait_state()))
+        if args.robot_action == "square":
+            result, error_mm = robot.square(args.size / 1000, args.speed, args.blend / 1000,
+                                            lambda r: print(f"  heading for waypoint {r.waypoint}"))
+            print(f"{result.outcome.value} {result.detail}".strip(), f"(back at the start within {error_mm:.3f} mm)")
+            return 0 if result.outcome.value == "done" else 1
+        if args.robot_action in ("stop", "reset"):
+            result = robot.send({"kind": "stop"} if args.robot_action == "stop" else {"kind": "reset_stop"})
+            print(f"{result.outcome.value} {result.detail}".strip())
+            return 0 if result.outcome.value == "done" else 1
+        if args.robot_action == "handeye":
+            h = robot.run_handeye(args.views, on_progress=lambda text: print(f"  {text}", flush=True))
+            print("\n".join(handeye_lines(h)))
+            return 0 if h.ok else 1
+        return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="nocode", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -46,9 +73,21 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("say").add_argument("text", nargs="+")
     sub.add_parser("prompt")
     sub.add_parser("state")
+    robot = sub.add_parser("robot").add_subparsers(dest="robot_action", required=True)
+    robot.add_parser("state")
+    square = robot.add_parser("square")
+    square.add_argument("--size", type=float, default=50.0, help="side, mm")
+    square.add_argument("--speed", type=float, default=0.1, help="m/s")
+    square.add_argument("--blend", type=float, default=5.0, help="blend radius at the corners, mm")
+    robot.add_parser("stop")
+    robot.add_parser("reset")
+    robot.add_parser("estop").add_argument("reason", nargs="*")
+    robot.add_parser("handeye").add_argument("--views", type=int, default=15)
     args = parser.parse_args(argv)
     try:
         settings = load_settings(CliSettings)
+        if args.action == "robot":
+            return _robot(args, settings)
         with IntentClient(settings.bus, settings.cell, settings.reply_timeout_s) as client:
             if args.action == "say":
                 return _say(client, " ".join(args.text))
@@ -56,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
                 return _prompt(client)
             print(state_line(client.wait_state()))
             return 0
-    except (ConfigError, BusError, NoAnswer) as exc:
+    except (ConfigError, BusError, NoAnswer, TimeoutError) as exc:
         print(f"nocode: {exc}", file=sys.stderr)
         return 2
 

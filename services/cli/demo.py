@@ -13,6 +13,7 @@ import time
 from services.cli.client import IntentClient, NoAnswer
 from services.cli.config import CliSettings
 from services.cli.render import result_lines, state_line
+from services.cli.robot import RobotClient, handeye_lines, state_text
 from shared import topics
 from shared.bus import Bus, BusError
 from shared.config import ConfigError, load_settings
@@ -108,10 +109,34 @@ def speaking(client: IntentClient, watcher: Watcher, utterances: int = 5) -> Non
     watcher.bus.publish(topics.TALK, TalkButton(pressed=False))
 
 
+def robot_session(settings: CliSettings, client: IntentClient, pace: float) -> None:
+    print("\n== Robot: the simulated UR10 (real RTDE protocol) moves a 50 mm square through the bridge", flush=True)
+    with RobotClient(settings.bus, settings.cell, timeout_s=30.0) as robot:
+        try:
+            print(" ", state_text(robot.wait_state()))
+        except TimeoutError as exc:
+            print(f"  (skipped: {exc})")
+            return
+        result, error_mm = robot.square(0.05, 0.1, 0.005, lambda r: print(f"  heading for waypoint {r.waypoint}"))
+        print(f"  path {result.outcome.value}; back at the start within {error_mm:.3f} mm", flush=True)
+        print("\n== Robot calibration: hand-eye with the robot camera, then the target in the base frame", flush=True)
+        for phrase in ("robot calibration", "calibrate"):
+            time.sleep(pace)
+            print(f"> {phrase}")
+            print("\n".join(result_lines(client.say(phrase))))
+        h = robot.wait_handeye(300, on_progress=lambda text: print(f"  {text}", flush=True))
+        print("\n".join("  " + line for line in handeye_lines(h)), flush=True)
+        time.sleep(0.5)
+        print("  ", state_line(client.wait_state()))
+        print("> home")
+        print("\n".join(result_lines(client.say("home"))))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m services.cli.demo")
     parser.add_argument("--pace", type=float, default=0.8, help="seconds between commands")
     parser.add_argument("--no-camera", action="store_true", help="skip the camera part of the session")
+    parser.add_argument("--no-robot", action="store_true", help="skip the robot part of the session")
     args = parser.parse_args(argv)
     try:
         settings = load_settings(CliSettings)
@@ -135,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
                     print("  ", state_line(client.wait_state()), flush=True)
             if watcher is not None:
                 speaking(client, watcher)
+            if not args.no_robot:
+                robot_session(settings, client, args.pace)
             print("\ndemo: done", flush=True)
             return 0
     except (ConfigError, BusError, NoAnswer) as exc:

@@ -59,14 +59,28 @@ class MainController(StateChart):
         playback_finished = playing.to(playback_ready)
         command_failed = playing.to(playback_ready)
 
+    class robot_calibration(State.Compound):
+        """Hand-eye calibration of the robot camera, then the base-to-target transform."""
+
+        handeye_ready = State(initial=True)
+        handeye_running = State()
+
+        calibrate = handeye_ready.to(handeye_running)
+        stop = handeye_running.to(handeye_ready) | handeye_ready.to.itself(internal=True)
+        calibration_finished = handeye_running.to(handeye_ready)
+        command_failed = handeye_running.to(handeye_ready)
+
     teaching_mode = idle.to(teaching)
     teleoperation_mode = idle.to(teleoperation)
     playback_mode = idle.to(playback)
-    home = teaching.to(idle) | teleoperation.to(idle) | playback.to(idle) | idle.to.itself(internal=True)
+    robot_calibration_mode = idle.to(robot_calibration)
+    home = (teaching.to(idle) | teleoperation.to(idle) | playback.to(idle) | robot_calibration.to(idle)
+            | idle.to.itself(internal=True))
 
 
 # Sub-state names as published: the mode is said separately, so "teaching_ready" is just "ready".
-_PUBLISHED_NAMES = {"teaching_ready": "ready", "teleop_unlocked": "unlocked", "playback_ready": "ready"}
+_PUBLISHED_NAMES = {"teaching_ready": "ready", "teleop_unlocked": "unlocked", "playback_ready": "ready",
+                    "handeye_ready": "ready", "handeye_running": "running"}
 
 
 class NotAllowed(Exception):
@@ -110,6 +124,7 @@ class Controller:
             "recording": "say 'end' to finish the path first",
             "calibrating": "wait for the calibration to finish",
             "playing": "say 'stop' first",
+            "running": "wait for the robot calibration to finish, or say 'stop'",
         }.get(self.sub_state)
         if hint is None and trigger.value.endswith("_mode") and self.mode is not Mode.idle:
             hint = "say 'home' to leave this mode first"

@@ -1,11 +1,16 @@
 """Universal Robots over ur_rtde (RTDE receive, control and IO interfaces, and the dashboard client).
 
-ur_rtde's constructors block for ever when nothing answers and hold the GIL while they do, so connect()
-first checks with a plain socket, with a timeout, that an RTDE server and a dashboard answer."""
+ur_rtde runs in a worker process of its own: its constructors block for ever when nothing answers (holding
+the GIL), and when a controller disappears its background threads can throw past Python and terminate the
+process ("terminate called after throwing ... Broken pipe", seen here). The bridge talks to the worker over
+a pipe with a timeout on every call; a dead or silent worker is a lost connection, and a new worker is
+started on reconnect. Before any ur_rtde constructor runs, a plain socket checks that RTDE and the
+dashboard answer."""
 
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import socket
 import struct
 import time
@@ -33,8 +38,8 @@ def probe(host: str, timeout_s: float) -> None:
                                  "cable and that the robot is powered on") from None
 
 
-class UrRtdeBackend:
-    name = "ur_rtde"
+class UrRtdeSession:
+    """The ur_rtde objects, inside the worker process."""
 
     def __init__(self, host: str, connect_timeout_s: float):
         self.host, self.timeout = host, connect_timeout_s
@@ -47,7 +52,6 @@ class UrRtdeBackend:
         import rtde_io
         import rtde_receive
 
-        probe(self.host, self.timeout)
         try:
             self.dashboard = dashboard_client.DashboardClient(self.host)
             self.dashboard.connect()
@@ -155,3 +159,107 @@ class UrRtdeBackend:
                 raise BackendRefused("the control program did not start again")
             time.sleep(0.01)
         return "protective stop released" if was_stopped else "no protective stop to release"
+
+
+def _worker(conn, host: str, connect_timeout_s: float) -> None:
+    session = UrRtdeSession(host, connect_timeout_s)
+    while True:
+        try:
+            name, args = conn.recv()
+        except EOFError:
+            break
+        try:
+            conn.send(("ok", getattr(session, name)(*args)))
+        except BackendRefused as exc:
+            conn.send(("refused", str(exc)))
+        except (BackendUnavailable, RuntimeError) as exc:
+            conn.send(("unavailable", str(exc)))
+        if name == "close":
+            break
+
+
+class UrRtdeBackend:
+    """The bridge's side: every call crosses to the worker process, each with a timeout."""
+
+    name = "ur_rtde"
+    CALL_TIMEOUT_S = 2.0
+
+    def __init__(self, host: str, connect_timeout_s: float):
+        self.host, self.timeout = host, connect_timeout_s
+        self.process = None
+        self.conn = None
+
+    def connect(self) -> None:
+        probe(self.host, self.timeout)
+        ctx = multiprocessing.get_context("spawn")
+        self.conn, child = ctx.Pipe()
+        self.process = ctx.Process(target=_worker, args=(child, self.host, self.timeout), daemon=True,
+                                   name="ur_rtde")
+        self.process.start()
+        child.close()
+        self._call("connect", timeout_s=self.timeout + 15)
+
+    def _call(self, name: str, *args, timeout_s: float | None = None):
+        if self.process is None or not self.process.is_alive():
+            raise BackendUnavailable(f"the connection to {self.host} is lost (ur_rtde worker not running)")
+        try:
+            self.conn.send((name, args))
+            if not self.conn.poll(timeout_s or self.CALL_TIMEOUT_S):
+                raise BackendUnavailable(f"{self.host} did not answer {name} within "
+                                         f"{timeout_s or self.CALL_TIMEOUT_S:g} s")
+            kind, value = self.conn.recv()
+        except (EOFError, OSError):
+            raise BackendUnavailable(f"the connection to {self.host} is lost (ur_rtde worker ended)") from None
+        if kind == "refused":
+            raise BackendRefused(value)
+        if kind == "unavailable":
+            raise BackendUnavailable(value)
+        return value
+
+    def close(self) -> None:
+        if self.process is None:
+            return
+        try:
+            if self.process.is_alive():
+                self._call("close", timeout_s=3.0)
+        except (BackendUnavailable, BackendRefused):
+            pass
+        self.process.join(timeout=2)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join()
+        self.conn.close()
+        self.process = self.conn = None
+
+    def state(self) -> BackendState:
+        return self._call("state")
+
+    def move_path(self, waypoints, speed, acceleration, process) -> None:
+        self._call("move_path", waypoints, speed, acceleration, process, timeout_s=10.0)
+
+    def move_to(self, pose, speed, acceleration) -> None:
+        self._call("move_to", pose, speed, acceleration)
+
+    def progress(self) -> int | None:
+        return self._call("progress")
+
+    def servo(self, pose, period_s, lookahead_s, gain) -> None:
+        self._call("servo", pose, period_s, lookahead_s, gain)
+
+    def jog(self, twist, acceleration) -> None:
+        self._call("jog", twist, acceleration)
+
+    def stop(self, deceleration) -> None:
+        self._call("stop", deceleration, timeout_s=10.0)
+
+    def set_speed_fraction(self, fraction) -> None:
+        self._call("set_speed_fraction", fraction)
+
+    def set_tcp(self, X_flange_tcp) -> None:
+        self._call("set_tcp", X_flange_tcp)
+
+    def protective_stop(self) -> None:
+        self._call("protective_stop")
+
+    def reset_stop(self) -> str:
+        return self._call("reset_stop", timeout_s=self.timeout + 5)

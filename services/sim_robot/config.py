@@ -35,7 +35,7 @@ class TargetMarker(BaseModel):
     dictionary: str = "DICT_4X4_50"
     marker_id: int = 0
     size_m: float = Field(0.10, gt=0.01, le=1.0)
-    X_base_target_xyz: tuple[float, float, float] = (0.75, -0.15, 0.0)
+    X_base_target_xyz: tuple[float, float, float] = (0.62, -0.30, 0.0)
     X_base_target_rvec: tuple[float, float, float] = (0.0, 0.0, 1.5708)
 
 
@@ -47,6 +47,7 @@ class RobotCamera(BaseModel):
     vertical_fov_deg: float = Field(42.5, gt=10, lt=120)
     X_flange_camera_xyz: tuple[float, float, float] = (0.035, -0.062, 0.041)
     X_flange_camera_rvec: tuple[float, float, float] = (0.02, -0.015, -1.58)
+    supersample: int = Field(3, ge=1, le=4, description="Render at this factor and average down (anti-aliasing).")
     principal_offset_px: tuple[float, float] = Field((0.0, -1.0), description=(
         "Principal point minus (W/2, H/2) of the renderer's projection (TinyRenderer: (0, -1))."))
 

@@ -141,22 +141,30 @@ class World:
         return X
 
     def intrinsics(self) -> np.ndarray:
-        c = self.camera
-        fy = c.height / 2 / np.tan(np.deg2rad(c.vertical_fov_deg) / 2)
-        return np.array([[fy, 0, c.width / 2 + c.principal_offset_px[0]],
-                         [0, fy, c.height / 2 + c.principal_offset_px[1]], [0, 0, 1.0]])
+        """K of the delivered image. TinyRenderer puts the principal point at (W/2, H/2) plus the configured
+        offset, in the rendered image's pixels; averaging s×s blocks maps pixel u to (u - (s-1)/2) / s."""
+        c, s = self.camera, self.camera.supersample
+        fy = c.height * s / 2 / np.tan(np.deg2rad(c.vertical_fov_deg) / 2)
+        cx = c.width * s / 2 + c.principal_offset_px[0]
+        cy = c.height * s / 2 + c.principal_offset_px[1]
+        return np.array([[fy / s, 0, (cx - (s - 1) / 2) / s], [0, fy / s, (cy - (s - 1) / 2) / s], [0, 0, 1.0]])
 
     def render(self, X_base_camera: np.ndarray) -> np.ndarray:
-        """RGB view of a camera at X_base_camera (OpenCV convention: z forward, y down)."""
-        c = self.camera
+        """RGB view of a camera at X_base_camera (OpenCV convention: z forward, y down), rendered at
+        `supersample` times the resolution and averaged down: smooth edges, as a real lens gives."""
+        c, s = self.camera, self.camera.supersample
         eye = X_base_camera[:3, 3]
         forward, down = X_base_camera[:3, 2], X_base_camera[:3, 1]
         view = p.computeViewMatrix(eye.tolist(), (eye + forward).tolist(), (-down).tolist())
         proj = p.computeProjectionMatrixFOV(c.vertical_fov_deg, c.width / c.height, 0.02, 5.0)
-        _, _, rgba, _, _ = p.getCameraImage(c.width, c.height, view, proj, renderer=p.ER_TINY_RENDERER, shadow=0,
-                                            lightAmbientCoeff=0.95, lightDiffuseCoeff=0.05, lightSpecularCoeff=0.0,
-                                            flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
-        return np.asarray(rgba, np.uint8).reshape(c.height, c.width, 4)[:, :, :3].copy()
+        _, _, rgba, _, _ = p.getCameraImage(c.width * s, c.height * s, view, proj, renderer=p.ER_TINY_RENDERER,
+                                            shadow=0, lightAmbientCoeff=0.95, lightDiffuseCoeff=0.05,
+                                            lightSpecularCoeff=0.0, flags=p.ER_NO_SEGMENTATION_MASK,
+                                            physicsClientId=self.client)
+        image = np.asarray(rgba, np.uint8).reshape(c.height * s, c.width * s, 4)[:, :, :3]
+        if s > 1:
+            image = image.reshape(c.height, s, c.width, s, 3).mean(axis=(1, 3)).round().astype(np.uint8)
+        return image.copy()
 
     def close(self) -> None:
         p.disconnect(self.client)
