@@ -37,7 +37,7 @@ def percentile(values: list[float], q: float) -> float:
     return statistics.quantiles(values, n=1000, method="inclusive")[round(q * 10) - 1]
 
 
-ALIASES = {"robot": "sim_robot"}  # make bench-robot: the robot side is benchmarked against the simulator
+ALIASES = {"robot": "sim_robot", "e2e": "playback"}  # bench-robot runs against the simulator; bench-e2e is the loop
 
 
 def discover() -> list[str]:

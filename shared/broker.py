@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import argparse
 import base64
+import ctypes
 import hashlib
 import os
 import secrets
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -102,6 +104,15 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def die_with_parent() -> None:
+    """Linux: the child gets SIGTERM when the process that started it dies (a killed test run leaves no
+    simulator or broker behind)."""
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+
+
 class LocalBroker:
     """A Mosquitto process on loopback with the project's config; for tests, benchmarks and tools."""
 
@@ -119,7 +130,8 @@ class LocalBroker:
         if not Path(exe).exists():
             raise RuntimeError("mosquitto is not installed: run `make setup` (apt-get install mosquitto)")
         log = open(self.log_path, "ab")
-        self.process = subprocess.Popen([exe, "-c", str(self.files.local_conf)], stdout=log, stderr=log)
+        self.process = subprocess.Popen([exe, "-c", str(self.files.local_conf)], stdout=log, stderr=log,
+                                        preexec_fn=die_with_parent)
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if self.process.poll() is not None:

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from shared import topics
-from shared.broker import BrokerFiles, LocalBroker
+from shared.broker import BrokerFiles, LocalBroker, die_with_parent
 from shared.bus import Bus
 from shared.config import REPO_ROOT, BusSettings
 from shared.messages import Availability, ServiceStatus
@@ -41,7 +41,8 @@ class ServiceProcess:
     def start(self) -> ServiceProcess:
         log = open(self.log_path, "ab")
         self.process = subprocess.Popen([sys.executable, "-m", f"services.{self.name}"], cwd=REPO_ROOT,
-                                        env=self.env, stdout=log, stderr=subprocess.STDOUT)
+                                        env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                                        preexec_fn=die_with_parent)
         return self
 
     def wait_online(self, timeout_s: float = 20.0) -> None:

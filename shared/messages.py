@@ -446,3 +446,56 @@ class HandEyeResult(Message):
     base_target_spread_mm: float = Field(0.0, ge=0)
     saved_to: str = ""
     progress: str = ""
+
+
+# ---- teaching and playback -----------------------------------------------------------------------
+
+
+class ObjectView(BaseModel):
+    """A taught object as the GUI shows it (target frame, m)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    kind: Literal["point", "spline"]
+    points: list[Vec3] = Field(description="The point, or the spline's robot waypoints.")
+    raw_points: int = Field(0, ge=0, description="Frames recorded (splines).")
+
+
+class TeachingProgress(Message):
+    """Retained: the program being taught, its objects, and the answer to the latest command."""
+
+    program: str
+    version: int = Field(0, ge=0)
+    sub_state: str
+    objects: list[ObjectView] = Field(default_factory=list)
+    command: Command | None = None
+    ok: bool = True
+    feedback: str = ""
+
+
+class PlaybackProgress(Message):
+    """Retained: the loaded program, its parameters, and how far the robot is."""
+
+    program: str = ""
+    version: int = Field(0, ge=0)
+    sub_state: str
+    speed_mps: float = Field(0.0, ge=0)
+    acceleration_mps2: float = Field(0.0, ge=0)
+    blend_m: float = Field(0.0, ge=0)
+    motion: str = "linear"
+    waypoints: int = Field(0, ge=0)
+    waypoint: int | None = None
+    path_base: list[Vec3] = Field(default_factory=list, description="Dry run: the TCP path in the base frame.")
+    code_dir: str = Field("", description="Where the robot code (URScript, KRL, RAPID, JSON, CSV) was written.")
+    command: Command | None = None
+    ok: bool = True
+    feedback: str = ""
+
+
+class PlaybackParametersSet(Message):
+    """From the GUI (when it is too noisy to speak): parameters in SI units, refused when out of range."""
+
+    speed_mps: float | None = Field(None, gt=0)
+    acceleration_mps2: float | None = Field(None, gt=0)
+    blend_m: float | None = Field(None, ge=0)
+    motion: Literal["linear", "process"] | None = None

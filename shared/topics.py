@@ -114,10 +114,18 @@ HANDEYE_START = Channel("handeye_start", m.HandEyeStart, 1, False, ("cli",),
 HANDEYE_RESULT = Channel("handeye_result", m.HandEyeResult, 1, True, ("handeye",),
                          "Retained: progress and result of the latest hand-eye calibration.")
 
+TEACHING_PROGRESS = Channel("teaching", m.TeachingProgress, 1, True, ("teaching",),
+                             "Retained: the program being taught, its points and splines, the latest answer.")
+PLAYBACK_PROGRESS = Channel("playback", m.PlaybackProgress, 1, True, ("playback",),
+                            "Retained: the loaded program, parameters, dry-run path and playing progress.")
+PLAYBACK_PARAMETERS = Channel("playback_parameters", m.PlaybackParametersSet, 1, False, ("gui", "cli"),
+                              "Playback parameters in SI units from the GUI or keyboard.")
+
 CHANNELS: tuple[Channel, ...] = (STATUS, HEARTBEAT, ERROR, INTENT, FSM_STATE, FSM_RESULT, MODE_COMMAND, MODE_EVENT,
                                  FINGERTIP, MARKER, CAMERA, PREVIEW, HAND, CALIBRATION, UTTERANCE, TALK,
                                  ROBOT_STATE, ROBOT_COMMAND, ROBOT_RESULT, ESTOP, CAPTURE, ROBOT_CAMERA,
-                                 HANDEYE_START, HANDEYE_RESULT)
+                                 HANDEYE_START, HANDEYE_RESULT, TEACHING_PROGRESS, PLAYBACK_PROGRESS,
+                                 PLAYBACK_PARAMETERS)
 
 # Broker accounts: one per service (the ACL lets each write only below nocode/v1/+/<account>/).
 SERVICES: tuple[str, ...] = ("fsm", "cli", "gui", "voice", "vision", "vision_teleop", "teaching", "teleop",

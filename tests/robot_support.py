@@ -7,19 +7,25 @@ import contextlib
 import faulthandler
 
 from services.robot_bridge.ur_backend import probe
+from shared.config import REPO_ROOT
 from shared.harness import ServiceProcess
 from shared.loopback import free_controller_host
 
 HANG_S = 120  # a ur_rtde call that blocks this long aborts the run with a traceback (it holds the GIL)
 
 
+HANG_LOG = REPO_ROOT / "build" / "test-hang.log"  # pytest captures stderr: the traceback goes here
+
+
 @contextlib.contextmanager
 def hang_guard(seconds: float = HANG_S):
-    faulthandler.dump_traceback_later(seconds, exit=True)
-    try:
-        yield
-    finally:
-        faulthandler.cancel_dump_traceback_later()
+    HANG_LOG.parent.mkdir(parents=True, exist_ok=True)
+    with open(HANG_LOG, "a") as log:
+        faulthandler.dump_traceback_later(seconds, exit=True, file=log)
+        try:
+            yield
+        finally:
+            faulthandler.cancel_dump_traceback_later()
 
 
 def start_sim(files, cell: str = "cell1", env: dict | None = None) -> tuple[ServiceProcess, str]:

@@ -151,6 +151,7 @@ class Controller:
         self._async_wr_count = 0
         self._async_op_id = 0
         self._async_active = False
+        self._stale_cmd = 0
         self._workspace = (np.array(cfg.workspace_min), np.array(cfg.workspace_max))
         self._stop = threading.Event()
 
@@ -242,7 +243,12 @@ class Controller:
             return
         self._halt()
         self.program, self.program_running = program, True
-        self._executing = False
+        # the command register still holds what the client sent before (e.g. the stop that ended the old
+        # script): the new script ignores that value until the register changes (the client may write its
+        # next command before clearing: it sees the old script's `ready`)
+        self._executing, self._stale_cmd = False, self.in_int[self._reg(0)] if program.is_rtde_control else 0
+        if program.is_rtde_control:
+            self._write_async_progress(-1)  # the script's reset_async_progress() at start
         if not program.is_rtde_control:
             self._script = list(program.statements)
         log.info("program %s running (%d statements)", program.name, len(program.statements))
@@ -312,6 +318,10 @@ class Controller:
                 self.out_int[self._reg(0)] = DONE
             return
         cmd = self.in_int[self._reg(0)]
+        if self._stale_cmd:
+            if cmd == self._stale_cmd:
+                return
+            self._stale_cmd = 0
         if cmd == 0:
             self._executing = False
             self.out_int[self._reg(0)] = READY

@@ -176,6 +176,9 @@ class RtdeSession(socketserver.BaseRequestHandler):
                 self._send(w.DATA_PACKAGE, struct.pack(">B", 1) + fmt.pack(*w.flatten(self.output_types, values)))
             except OSError:
                 return
+            except struct.error as exc:
+                log.error("RTDE output not packable (%s): %s", exc, dict(zip(self.output_names, values)))
+                return
             next_t += period
             delay = next_t - time.perf_counter()
             if delay > 0:

@@ -1,0 +1,12 @@
+# The teaching mode (services/teaching). Programs go to the SQLite database below, a version per change.
+database: build/programs.db
+name_prefix: program
+take_point:
+  frames: 10          # stable tracked frames averaged into one point
+  stable_mm: 3.0
+  timeout_s: 3.0
+spline:
+  outlier_mm: 4.0
+  smoothing_frames: 9
+  tolerance_mm: 0.5   # Ramer-Douglas-Peucker
+  min_frames: 5

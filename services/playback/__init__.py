@@ -1,0 +1,2 @@
+"""The playback mode: a taught program converted to the robot base frame, written as robot code
+(URScript, KUKA KRL, ABB RAPID, JSON, CSV) and played through the robot bridge."""

@@ -1,0 +1,39 @@
+"""make bench-e2e: the design's four tasks taught from synthetic recordings and played on the simulated UR10.
+
+e2e.task1_max_mm … e2e.task4_max_mm   max deviation of the executed TCP path from the true one (base frame)
+e2e.task3_points, e2e.task4_points    robot waypoints of the taught splines (the design's Table 7)
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from services.cli.tasks import TASKS
+from services.playback.e2e import SimulatedCell, plot, run_task, summary
+from services.sim_robot.config import SimRobotSettings
+from services.sim_robot.world import X_base_target
+from shared.bench import Metric
+from shared.config import REPO_ROOT
+
+RECORDINGS = REPO_ROOT / "build" / "recordings" / "tasks"
+PLOTS = REPO_ROOT / "build" / "e2e"
+
+
+def run(keys: str = "abcd") -> list[Metric]:
+    truth = X_base_target(SimRobotSettings().target)
+    metrics = []
+    PLOTS.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp, SimulatedCell(Path(tmp), RECORDINGS) as cell, cell.user() as user:
+        for i, key in enumerate(keys, start=1):
+            task = TASKS[key]()
+            print(f"== task ({key}): {task.title}", flush=True)
+            outcome = run_task(user, task, truth, cell.start_vision)
+            plot(outcome, PLOTS / f"task_{key}.png")
+            print("  ", summary(outcome), flush=True)
+            n = "abcd".index(key) + 1
+            metrics.append(Metric(f"e2e.task{n}_max_mm", outcome.max_mm, "mm", "<= 3"))
+            metrics.append(Metric(f"e2e.task{n}_mean_mm", outcome.mean_mm, "mm"))
+            if key in "cd":
+                metrics.append(Metric(f"e2e.task{n}_points", outcome.spline_waypoints, "waypoints"))
+    return metrics

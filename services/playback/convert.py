@@ -1,0 +1,77 @@
+"""Target frame → robot base frame: X_base_target from the hand-eye calibration, a tool orientation policy,
+approach and lift moves. The result is the list of TCP waypoints every code generator and the bridge use."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from scipy.spatial.transform import Rotation
+
+from services.playback.config import ToolPolicy
+from shared.program import Program
+
+
+class ConversionError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class RobotWaypoint:
+    pose: tuple[float, float, float, float, float, float]  # X_base_tcp as x, y, z, rotation vector
+    blend_m: float
+    kind: str  # approach | point | spline | lift | retract
+
+
+def load_X_base_target(path: Path) -> np.ndarray:
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+        frame = doc["X_base_target"]
+        X = np.eye(4)
+        X[:3, :3] = Rotation.from_rotvec(frame["rvec"]).as_matrix()
+        X[:3, 3] = frame["xyz"]
+        return X
+    except FileNotFoundError:
+        raise ConversionError(f"no robot calibration ({path}): run the robot calibration first") from None
+    except (KeyError, TypeError, ValueError, yaml.YAMLError):
+        raise ConversionError(f"{path} holds no base-to-target transform: run the robot calibration again") from None
+
+
+def _rotation(policy: ToolPolicy, R_base_target: Rotation, rvec_target) -> Rotation:
+    down = R_base_target * Rotation.from_euler("x", np.pi)  # tool z = -z of the target frame
+    if policy.orientation == "normal" or rvec_target is None:
+        return down
+    finger = R_base_target.apply(Rotation.from_rotvec(rvec_target).apply([0.0, 0.0, 1.0]))
+    turn, _ = Rotation.align_vectors([finger], [down.apply([0.0, 0.0, 1.0])])
+    return turn * down
+
+
+def to_base(program: Program, X_base_target: np.ndarray, policy: ToolPolicy) -> list[RobotWaypoint]:
+    if not program.objects:
+        raise ConversionError(f"program {program.name!r} has no points or splines")
+    R_bt = Rotation.from_matrix(X_base_target[:3, :3])
+    up = R_bt.apply([0.0, 0.0, 1.0])
+    blend = program.parameters.blend_m
+    out: list[RobotWaypoint] = []
+
+    def pose(p_target, rot: Rotation, lift: float = 0.0):
+        p = X_base_target[:3, :3] @ np.asarray(p_target) + X_base_target[:3, 3] + lift * up
+        return (*map(float, p), *map(float, rot.as_rotvec()))
+
+    previous = None  # (kind, last point, rotation) of the object before
+    for i, obj in enumerate(program.objects):
+        rot = _rotation(policy, R_bt, obj.rvec_target)
+        path = [obj.p_target] if obj.kind == "point" else list(obj.waypoints)
+        if previous is None:
+            out.append(RobotWaypoint(pose(path[0], rot, policy.approach_m), 0.0, "approach"))
+        elif not (previous[0] == "point" and obj.kind == "point") and policy.lift_m > 0:
+            out.append(RobotWaypoint(pose(previous[1], previous[2], policy.lift_m), 0.0, "lift"))
+            out.append(RobotWaypoint(pose(path[0], rot, policy.lift_m), 0.0, "lift"))
+        for k, p in enumerate(path):
+            interior = obj.kind == "spline" and 0 < k < len(path) - 1
+            out.append(RobotWaypoint(pose(p, rot), blend if interior else 0.0, obj.kind))
+        previous = (obj.kind, path[-1], rot)
+    out.append(RobotWaypoint(pose(previous[1], previous[2], policy.approach_m), 0.0, "retract"))
+    return out

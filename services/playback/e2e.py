@@ -1,0 +1,321 @@
+"""The whole loop, as a user runs it: a synthetic recording of a task plays through the vision service while
+a scripted user speaks (types) the commands at the right frames; the program is saved, converted and
+played on the simulated UR10; the TCP trajectory the robot reports is compared with the true path.
+
+Used by `make bench-e2e`, `make demo` (task d) and tests/test_e2e.py."""
+
+from __future__ import annotations
+
+import json
+import queue
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from services.cli.client import IntentClient
+from services.cli.tasks import Task
+from shared import topics
+from shared.bus import Bus
+from shared.config import BusSettings
+from shared.messages import (CameraState, CameraStatus, FingertipPose, Outcome, PlaybackProgress, RobotState,
+                             TeachingProgress)
+
+SEED = 7
+HAND = "none_00b85ea4"
+
+
+def recording(task: Task, folder: Path) -> Path:
+    """The task's recording, generated once per seed (fixture photographs → .db3 with ground truth)."""
+    from services.vision.make_recording import scene
+    from services.vision.recording import write_synthetic
+
+    path = Path(folder) / f"task_{task.key}_seed{SEED}.db3"
+    if not path.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.stem + ".partial.db3")
+        truth = write_synthetic(tmp, scene(HAND, SEED), task.frames)
+        truth.rename(path.with_suffix(".truth.json"))
+        tmp.rename(path)
+    return path
+
+
+@dataclass
+class Outcome_:
+    task: str
+    program: str
+    max_mm: float
+    mean_mm: float
+    spline_waypoints: int
+    executed: np.ndarray  # TCP positions during play, base frame
+    taught_base: list[np.ndarray]  # taught points/splines in the base frame (from the program)
+    truth_base: list[np.ndarray]
+    log: list[str]
+
+
+class ScriptedUser:
+    """Says each phrase of the task when the vision service reaches its frame; then plays the program."""
+
+    def __init__(self, bus_settings: BusSettings, cell: str, echo=print):
+        self.echo = echo
+        self.intents = IntentClient(bus_settings, cell, timeout_s=10.0)
+        self.bus = Bus(bus_settings, cell, "cli", persistent=False)
+        self.events: queue.Queue = queue.Queue()
+        self.states: list[tuple[float, RobotState]] = []
+        self.recording_states = threading.Event()
+        for channel, publisher in ((topics.FINGERTIP, "vision"), (topics.CAMERA, "vision"),
+                                   (topics.TEACHING_PROGRESS, "teaching"), (topics.PLAYBACK_PROGRESS, "playback")):
+            self.bus.subscribe(channel, lambda msg, _t: self.events.put(msg), publisher=publisher)
+        self.bus.subscribe(topics.ROBOT_STATE, self._on_state, publisher="robot_bridge")
+
+    def __enter__(self) -> ScriptedUser:
+        self.intents.__enter__()
+        self.bus.start(wait_s=10)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.bus.close(publish_offline=False)
+        self.intents.__exit__(*exc)
+
+    def _on_state(self, state: RobotState, _topic: str) -> None:
+        if self.recording_states.is_set() and state.connected and state.tcp_pose:
+            self.states.append((time.monotonic(), state))
+
+    def say(self, phrase: str) -> bool:
+        result = self.intents.say(phrase)
+        ok = result.outcome is not Outcome.rejected
+        self.echo(f"  > {phrase:<16} {'✓' if ok else '✗ ' + result.reason}")
+        return ok
+
+    def teach(self, task: Task, timeout_s: float = 120.0) -> TeachingProgress | None:
+        pending = sorted(task.say.items())
+        last_progress = None
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            try:
+                msg = self.events.get(timeout=1.0)
+            except queue.Empty:
+                continue
+            if isinstance(msg, TeachingProgress):
+                last_progress = msg
+                if msg.feedback and msg.command is not None:
+                    self.echo(f"    teaching: {msg.feedback}")
+            elif isinstance(msg, FingertipPose):
+                while pending and msg.frame_number >= pending[0][0]:
+                    self.say(pending.pop(0)[1])
+            elif isinstance(msg, CameraStatus) and msg.state is CameraState.ended:
+                break
+        time.sleep(0.5)
+        while not self.events.empty():
+            msg = self.events.get()
+            if isinstance(msg, TeachingProgress):
+                last_progress = msg
+        if pending:
+            self.echo(f"  (recording ended before: {', '.join(p for _, p in pending)})")
+        return last_progress
+
+    def play(self, timeout_s: float = 180.0) -> PlaybackProgress | None:
+        self.say("home")
+        self.say("playback mode")
+        self.states.clear()
+        self.recording_states.set()
+        if not self.say("play"):
+            return None
+        deadline, playing, last = time.monotonic() + timeout_s, False, None
+        while time.monotonic() < deadline:
+            try:
+                msg = self.events.get(timeout=1.0)
+            except queue.Empty:
+                continue
+            if not isinstance(msg, PlaybackProgress):
+                continue
+            last = msg
+            playing = playing or msg.sub_state == "playing"
+            if playing and msg.sub_state == "ready":
+                break
+            if not msg.ok:
+                break
+        time.sleep(0.3)
+        self.recording_states.clear()
+        self.echo(f"    playback: {last.feedback if last else 'no answer'}")
+        self.say("home")
+        return last
+
+
+def _polyline_distance(points: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance of each point to a polyline, and where along it (0..1 of its length) the closest point lies."""
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    seg_len = np.linalg.norm(ab, axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg_len)])
+    t = np.clip(np.einsum("psk,sk->ps", points[:, None, :] - a[None], ab) / np.maximum(seg_len ** 2, 1e-18), 0, 1)
+    closest = a[None] + t[..., None] * ab[None]
+    d = np.linalg.norm(points[:, None, :] - closest, axis=2)
+    k = np.argmin(d, axis=1)
+    along = (cum[k] + t[np.arange(len(points)), k] * seg_len[k]) / max(cum[-1], 1e-12)
+    return d[np.arange(len(points)), k], along
+
+
+def _densify(line: np.ndarray, step: float = 0.001) -> np.ndarray:
+    out = [line[0]]
+    for p, q in zip(line[:-1], line[1:]):
+        n = max(int(np.ceil(np.linalg.norm(q - p) / step)), 1)
+        out += [p + (q - p) * f for f in np.linspace(0, 1, n + 1)[1:]]
+    return np.array(out)
+
+
+def deviations(task: Task, X_base_target: np.ndarray, executed: np.ndarray) -> np.ndarray:
+    """Every deviation in metres: each true point to the nearest TCP sample (the robot stops on it); each
+    true path sample to the executed path, and each executed sample that projects inside a true path
+    back to it (approach and lift moves project onto its ends and are left out)."""
+    to_base = lambda p: (X_base_target[:3, :3] @ np.asarray(p).T).T + X_base_target[:3, 3]  # noqa: E731
+    out = []
+    for p in task.points:
+        out.append(np.min(np.linalg.norm(executed - to_base(p), axis=1)))
+    for path in task.paths:
+        truth = _densify(to_base(path))
+        d_truth, _ = _polyline_distance(truth, executed)
+        d_exec, along = _polyline_distance(executed, truth)
+        length = np.sum(np.linalg.norm(np.diff(truth, axis=0), axis=1))
+        inside = (along > 0.003 / length) & (along < 1 - 0.003 / length)
+        out += list(d_truth) + list(d_exec[inside])
+    return np.array(out)
+
+
+def taught_in_base(progress: TeachingProgress | None, X_base_target: np.ndarray) -> list[np.ndarray]:
+    if progress is None:
+        return []
+    return [(X_base_target[:3, :3] @ np.array(o.points).T).T + X_base_target[:3, 3] for o in progress.objects]
+
+
+def run_task(user: ScriptedUser, task: Task, X_base_target_true: np.ndarray, start_vision) -> Outcome_:
+    """start_vision(recording) starts the teaching camera on the task's recording and returns a stopper."""
+    log: list[str] = []
+    echo = user.echo
+    user.echo = lambda line: (log.append(line), echo(line))
+    try:
+        stop_vision = start_vision(task)
+        try:
+            progress = user.teach(task)
+        finally:
+            stop_vision()
+        played = user.play()
+    finally:
+        user.echo = echo
+    executed = np.array([s.tcp_pose[:3] for _, s in user.states])
+    if played is None or not played.ok or len(executed) < 2:
+        raise RuntimeError(f"task {task.key}: playback failed: {played.feedback if played else 'no answer'}")
+    d = deviations(task, X_base_target_true, executed)
+    splines = sum(len(o.points) for o in progress.objects if o.kind == "spline") if progress else 0
+    truth = [(X_base_target_true[:3, :3] @ np.atleast_2d(p).T).T + X_base_target_true[:3, 3]
+             for p in task.points + task.paths]
+    return Outcome_(task.key, progress.program if progress else "", float(d.max() * 1000), float(d.mean() * 1000),
+                    splines, executed, taught_in_base(progress, X_base_target_true), truth, log)
+
+
+def plot(outcome: Outcome_, path: Path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 6))
+    for i, t in enumerate(outcome.truth_base):
+        t = np.atleast_2d(t)
+        ax.plot(t[:, 0] * 1000, t[:, 1] * 1000, "k-" if len(t) > 1 else "k+", lw=3, alpha=0.3, ms=14,
+                label="true path" if i == 0 else None)
+    for i, t in enumerate(outcome.taught_base):
+        ax.plot(t[:, 0] * 1000, t[:, 1] * 1000, "o--", color="tab:blue", ms=4, lw=1,
+                label="taught (waypoints)" if i == 0 else None)
+    e = outcome.executed
+    ax.plot(e[:, 0] * 1000, e[:, 1] * 1000, "-", color="tab:red", lw=1, label="executed TCP (sim)")
+    everything = np.vstack([np.atleast_2d(t) for t in outcome.truth_base])
+    lo, hi = everything.min(axis=0) * 1000 - 25, everything.max(axis=0) * 1000 + 25
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_xlabel("x in the robot base frame (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_aspect("equal")
+    ax.set_title(f"task ({outcome.task}) {outcome.program}: max deviation {outcome.max_mm:.2f} mm")
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def summary(outcome: Outcome_) -> str:
+    return json.dumps({"task": outcome.task, "program": outcome.program, "max_mm": round(outcome.max_mm, 3),
+                       "mean_mm": round(outcome.mean_mm, 3), "spline_waypoints": outcome.spline_waypoints})
+
+
+class SimulatedCell:
+    """The services of the loop as processes on their own broker: fsm, teaching, playback, the simulated
+    UR10, the robot bridge and hand-eye. Entering runs the robot calibration once (its X_base_target is
+    what playback uses); start_vision(task) plays a task's recording through the vision service."""
+
+    SERVICES = ("fsm", "teaching", "playback", "sim_robot", "robot_bridge", "handeye")
+
+    def __init__(self, root: Path, recordings: Path, echo=print):
+        self.root, self.recordings, self.echo = Path(root), Path(recordings), echo
+        self.procs: list = []
+        self.broker = None
+        self.handeye = None
+
+    def __enter__(self) -> SimulatedCell:
+        from services.cli.robot import RobotClient, handeye_lines
+        from shared.harness import LocalBroker, ServiceProcess, bus_settings
+        from shared.loopback import free_controller_host
+
+        self.broker = LocalBroker.on_free_ports(self.root / "broker").start()
+        files = self.broker.files
+        host = free_controller_host()
+        calibration = self.root / "robot_calibration.yaml"
+        database = self.root / "programs.db"
+        env = {"sim_robot": {"NOCODE_HOST": host},
+               "robot_bridge": {"NOCODE_UR__HOST": host, "NOCODE_STATE_RATE_HZ": "50"},
+               "handeye": {"NOCODE_OUTPUT_PATH": str(calibration)},
+               "teaching": {"NOCODE_DATABASE": str(database)},
+               "playback": {"NOCODE_DATABASE": str(database), "NOCODE_CALIBRATION": str(calibration),
+                            "NOCODE_CODE_DIR": str(self.root / "programs")}}
+        try:
+            for name in self.SERVICES:
+                self.procs.append(ServiceProcess(name, files, env=env.get(name)).start())
+            for proc in self.procs:
+                proc.wait_online()
+            self.bus_settings = bus_settings(files)
+            with RobotClient(self.bus_settings, "cell1", timeout_s=30) as robot:
+                robot.wait_state()
+                self.echo("== Robot calibration (hand-eye) in the simulated cell")
+                self.handeye = robot.run_handeye(15)
+            for line in handeye_lines(self.handeye):
+                self.echo("  " + line)
+            if not self.handeye.ok:
+                raise RuntimeError(f"hand-eye calibration failed: {self.handeye.reason}")
+        except BaseException:
+            self.__exit__()
+            raise
+        return self
+
+    def start_vision(self, task: Task):
+        from shared.harness import ServiceProcess
+
+        path = recording(task, self.recordings)
+        proc = ServiceProcess("vision", self.broker.files, env={
+            "NOCODE_SOURCE__PATH": str(path), "NOCODE_SOURCE__REAL_TIME": "true", "NOCODE_SOURCE__LOOP": "false",
+            "NOCODE_CALIBRATION__PROFILES_DIR": str(self.root / "profiles"), "NOCODE_PREVIEW__RATE_HZ": "0"}).start()
+        proc.wait_online(timeout_s=60)
+        self.procs.append(proc)
+        return proc.stop
+
+    def user(self) -> ScriptedUser:
+        return ScriptedUser(self.bus_settings, "cell1", self.echo)
+
+    def __exit__(self, *exc) -> None:
+        for proc in reversed(self.procs):
+            proc.stop()
+        self.procs.clear()
+        if self.broker is not None:
+            self.broker.stop()
+            self.broker = None

@@ -1,0 +1,235 @@
+"""The playback mode's sub-states (ready / playing), mirroring the FSM's: load a program, take parameters
+by voice (percent of the configured maxima, blend in mm) or from the GUI (SI units), convert to the base
+frame, write the robot code, dry-run or play through the robot bridge, stop at once."""
+
+from __future__ import annotations
+
+import logging
+import os
+import threading
+import uuid
+from datetime import datetime, timezone
+from pathlib import Path
+
+from services.playback import codegen
+from services.playback.config import PlaybackSettings
+from services.playback.convert import ConversionError, RobotWaypoint, load_X_base_target, to_base
+from shared import topics
+from shared.bus import Bus
+from shared.commands import Command, Mode, ServiceEvent
+from shared.config import ConfigError
+from shared.messages import (ModeCommand, ModeEvent, PlaybackParametersSet, PlaybackProgress, RobotCommand,
+                             RobotOutcome, RobotResult)
+from shared.program import PlaybackParameters, Program
+from shared.program_store import ProgramError, ProgramStore
+
+log = logging.getLogger(__name__)
+
+
+class PlaybackService:
+    def __init__(self, settings: PlaybackSettings, bus: Bus, store: ProgramStore | None = None):
+        self.settings, self.bus = settings, bus
+        try:
+            self.store = store or ProgramStore(settings.database)
+        except ProgramError as exc:
+            raise ConfigError(str(exc)) from None
+        self.lock = threading.Lock()
+        self.sub_state = "idle"
+        self.program: Program | None = None
+        self.version = 0
+        self.params = PlaybackParameters()
+        self.waypoints: list[RobotWaypoint] = []
+        self.command_id: str | None = None
+        self.waypoint: int | None = None
+        self.code_dir = ""
+        self.path_base: list = []
+        bus.subscribe(topics.MODE_COMMAND, self._on_command, publisher="fsm")
+        bus.subscribe(topics.PLAYBACK_PARAMETERS, self._on_parameters)
+        bus.subscribe(topics.ROBOT_RESULT, self._on_robot_result, publisher="robot_bridge")
+
+    def start(self) -> None:
+        self._publish(None, True, "")
+
+    def stop(self) -> None:
+        with self.lock:
+            if self.command_id is not None:
+                self._send({"kind": "stop", "deceleration_mps2": 3.0})
+
+    # ---- outputs ----------------------------------------------------------------------------------------------
+
+    def _publish(self, command: Command | None, ok: bool, feedback: str) -> None:
+        if feedback:
+            (log.info if ok else log.warning)("%s: %s", command.value if command else "-", feedback)
+        p = self.params
+        self.bus.publish(topics.PLAYBACK_PROGRESS, PlaybackProgress(
+            program=self.program.name if self.program else "", version=self.version, sub_state=self.sub_state,
+            speed_mps=p.speed_mps, acceleration_mps2=p.acceleration_mps2, blend_m=p.blend_m, motion=p.motion,
+            waypoints=len(self.waypoints), waypoint=self.waypoint, path_base=self.path_base, code_dir=self.code_dir,
+            command=command, ok=ok, feedback=feedback))
+
+    def _event(self, event: ServiceEvent, detail: str) -> None:
+        self.bus.publish(topics.MODE_EVENT, ModeEvent(mode=Mode.playback, event=event, detail=detail))
+
+    def _send(self, action: dict) -> str:
+        cid = f"playback-{uuid.uuid4().hex[:8]}"
+        self.bus.publish(topics.ROBOT_COMMAND, RobotCommand(command_id=cid, action=action))
+        return cid
+
+    # ---- inputs -------------------------------------------------------------------------------------------------
+
+    def _on_command(self, cmd: ModeCommand, _topic: str) -> None:
+        if cmd.mode is not Mode.playback:
+            return
+        with self.lock:
+            c = cmd.command
+            if c in (Command.playback_mode, Command.load):
+                self._load(str(cmd.slots.get("name", "")) if c is Command.load else "")
+            elif c in (Command.set_speed, Command.set_acceleration, Command.set_blend):
+                self._set_from_voice(c, cmd.slots)
+            elif c is Command.dry_run:
+                self._dry_run()
+            elif c is Command.play:
+                self._play()
+            elif c in (Command.stop, Command.home):
+                self._stop(c)
+
+    def _on_parameters(self, msg: PlaybackParametersSet, _topic: str) -> None:
+        with self.lock:
+            lim, errors = self.settings.limits, []
+            if msg.speed_mps is not None and msg.speed_mps > lim.max_speed_mps:
+                errors.append(f"speed {msg.speed_mps:g} m/s (allowed up to {lim.max_speed_mps:g})")
+            if msg.acceleration_mps2 is not None and msg.acceleration_mps2 > lim.max_acceleration_mps2:
+                errors.append(f"acceleration {msg.acceleration_mps2:g} m/s² (allowed up to "
+                              f"{lim.max_acceleration_mps2:g})")
+            if msg.blend_m is not None and msg.blend_m > lim.max_blend_m:
+                errors.append(f"blend {msg.blend_m * 1000:g} mm (allowed up to {lim.max_blend_m * 1000:g})")
+            if errors:
+                self._publish(None, False, "refused: " + "; ".join(errors))
+                return
+            update = {k: v for k, v in msg.model_dump(exclude={"header"}).items() if v is not None}
+            self._apply(self.params.model_copy(update=update), None)
+
+    def _on_robot_result(self, result: RobotResult, _topic: str) -> None:
+        with self.lock:
+            if result.command_id != self.command_id:
+                return
+            if result.outcome is RobotOutcome.progress:
+                self.waypoint = result.waypoint
+                self._publish(Command.play, True, f"waypoint {result.waypoint} of {len(self.waypoints)}")
+                return
+            if result.outcome is RobotOutcome.accepted:
+                return
+            self.command_id, self.waypoint = None, None
+            was_playing, self.sub_state = self.sub_state == "playing", "ready"
+            if result.outcome is RobotOutcome.done:
+                self._publish(Command.play, True, f"{self.program.name} played")
+                if was_playing:
+                    self._event(ServiceEvent.playback_finished, self.program.name)
+            elif result.outcome is RobotOutcome.stopped:
+                self._publish(Command.stop, True, f"stopped: {result.detail}")
+            else:
+                self._publish(Command.play, False, f"the robot did not play it: {result.detail}")
+                if was_playing:
+                    self._event(ServiceEvent.command_failed, result.detail)
+
+    # ---- commands -----------------------------------------------------------------------------------------------
+
+    def _load(self, name: str) -> None:
+        if self.sub_state == "idle":
+            self.sub_state = "ready"
+        try:
+            name = name or self.store.latest() or ""
+            if not name:
+                self.program = None
+                self._publish(Command.load, False, "no programs saved yet: teach one first")
+                return
+            self.program = self.store.load(name)
+            self.version = self.store.versions(name)[-1][0]
+        except ProgramError as exc:
+            self._publish(Command.load, False, str(exc))
+            return
+        self.params, self.waypoints, self.path_base, self.code_dir = self.program.parameters, [], [], ""
+        self._publish(Command.load, True, f"loaded {name} (version {self.version}, "
+                                          f"{len(self.program.objects)} objects)")
+
+    def _set_from_voice(self, command: Command, slots: dict) -> None:
+        value, lim = slots.get("value"), self.settings.limits
+        if not isinstance(value, (int, float)):
+            self._publish(command, False, f"{command.value} needs a value")
+            return
+        if command is Command.set_blend:
+            if not 0 <= value <= lim.max_blend_m * 1000:
+                self._publish(command, False, f"blend {value} mm is out of range (0 to {lim.max_blend_m * 1000:g})")
+                return
+            self._apply(self.params.model_copy(update={"blend_m": value / 1000}), command)
+            return
+        if not 1 <= value <= 100:
+            self._publish(command, False, f"{value} % is out of range (1 to 100 %)")
+            return
+        field, maximum = (("speed_mps", lim.max_speed_mps) if command is Command.set_speed
+                          else ("acceleration_mps2", lim.max_acceleration_mps2))
+        self._apply(self.params.model_copy(update={field: maximum * value / 100}), command)
+
+    def _apply(self, params: PlaybackParameters, command: Command | None) -> None:
+        self.params = PlaybackParameters.model_validate(params.model_dump())
+        if self.program is not None:
+            self.program = self.program.model_copy(update={"parameters": self.params})
+            self.version = self.store.save(self.program, note="parameters")
+        self.waypoints = []
+        self._publish(command, True, f"speed {self.params.speed_mps:.3f} m/s, acceleration "
+                                     f"{self.params.acceleration_mps2:.2f} m/s², blend {self.params.blend_m * 1000:g} mm")
+
+    def _prepare(self, command: Command) -> bool:
+        """Convert and write the robot code; False (and the user told why) when it cannot be done."""
+        if self.program is None:
+            self._load("")
+            if self.program is None:
+                return False
+        try:
+            X_base_target = load_X_base_target(self.settings.calibration)
+            self.waypoints = to_base(self.program.model_copy(update={"parameters": self.params}), X_base_target,
+                                     self.settings.tool)
+        except ConversionError as exc:
+            self._publish(command, False, str(exc))
+            return False
+        self.path_base = [w.pose[:3] for w in self.waypoints]
+        self.code_dir = str(self._write_code())
+        return True
+
+    def _write_code(self) -> Path:
+        header = codegen.CodeHeader(self.program.name, self.version,
+                                    datetime.now(timezone.utc).isoformat(timespec="seconds"))
+        folder = self.settings.code_dir / header.identifier
+        folder.mkdir(parents=True, exist_ok=True)
+        for fmt, ext in codegen.FORMATS.items():
+            text = codegen.generate(fmt, header, self.waypoints, self.params, self.settings.tool.X_flange_tcp)
+            path = folder / f"{header.identifier}{ext}"
+            tmp = path.with_suffix(ext + ".tmp")
+            tmp.write_text(text)
+            os.replace(tmp, path)
+        return folder
+
+    def _dry_run(self) -> None:
+        if self._prepare(Command.dry_run):
+            self._publish(Command.dry_run, True, f"{len(self.waypoints)} waypoints; robot code in {self.code_dir}")
+
+    def _play(self) -> None:
+        if not self._prepare(Command.play):
+            self.sub_state = "ready"
+            self._event(ServiceEvent.command_failed, "nothing to play")
+            return
+        self.sub_state, self.waypoint = "playing", None
+        self.command_id = self._send({
+            "kind": "move_path", "speed_mps": self.params.speed_mps,
+            "acceleration_mps2": self.params.acceleration_mps2, "process": self.params.motion == "process",
+            "waypoints": [{"pose": w.pose, "blend_m": w.blend_m} for w in self.waypoints]})
+        self._publish(Command.play, True, f"playing {self.program.name}: {len(self.waypoints)} waypoints")
+
+    def _stop(self, command: Command) -> None:
+        if self.command_id is not None:
+            self._send({"kind": "stop", "deceleration_mps2": 3.0})
+        if command is Command.home:
+            self.sub_state = "idle"
+        elif self.sub_state == "playing":
+            self.sub_state = "ready"
+        self._publish(command, True, "stopping the robot" if self.command_id else "")

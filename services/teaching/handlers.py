@@ -1,0 +1,225 @@
+"""The teaching mode's sub-states (ready / calibrating / recording), mirroring the FSM's, driven by its
+forwarded commands and by the fingertip stream. Every change is saved at once as a new program version."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from datetime import datetime, timezone
+
+import numpy as np
+
+from services.teaching import spline
+from services.teaching.config import TeachingSettings
+from shared import topics
+from shared.bus import Bus
+from shared.commands import Command, Mode, ServiceEvent
+from shared.messages import (CalibrationResult, FingertipPose, MarkerStatus, ModeCommand, ModeEvent, ObjectView,
+                             TeachingProgress, TrackingState)
+from shared.program import Program, Provenance, TaughtPoint, TaughtSpline
+from shared.program_store import ProgramError, ProgramStore
+
+log = logging.getLogger(__name__)
+
+
+def view(obj) -> ObjectView:
+    if obj.kind == "point":
+        return ObjectView(kind="point", points=[obj.p_target])
+    return ObjectView(kind="spline", points=obj.waypoints, raw_points=len(obj.raw))
+
+
+class TeachingService:
+    def __init__(self, settings: TeachingSettings, bus: Bus, store: ProgramStore | None = None):
+        self.settings, self.bus = settings, bus
+        try:
+            self.store = store or ProgramStore(settings.database)
+        except ProgramError as exc:
+            from shared.config import ConfigError
+            raise ConfigError(str(exc)) from None
+        self.lock = threading.Lock()
+        self.sub_state = "idle"
+        self.program: Program | None = None
+        self.version = 0
+        self.taking: list[FingertipPose] | None = None
+        self.take_deadline = 0.0
+        self.recording: list[FingertipPose] = []
+        self.marker: MarkerStatus | None = None
+        self.last: FingertipPose | None = None
+        bus.subscribe(topics.MODE_COMMAND, self._on_command, publisher="fsm")
+        bus.subscribe(topics.FINGERTIP, self._on_fingertip, publisher="vision")
+        bus.subscribe(topics.MARKER, self._on_marker, publisher="vision")
+        bus.subscribe(topics.CALIBRATION, self._on_calibration, publisher="vision")
+        self.timer = threading.Thread(target=self._watch_timeouts, daemon=True, name="take-timeout")
+        self.stopping = threading.Event()
+
+    def start(self) -> None:
+        self.timer.start()
+        self._publish(None, True, "")
+
+    def stop(self) -> None:
+        self.stopping.set()
+
+    # ---- outputs --------------------------------------------------------------------------------------------
+
+    def _publish(self, command: Command | None, ok: bool, feedback: str) -> None:
+        if feedback:
+            (log.info if ok else log.warning)("%s: %s", command.value if command else "-", feedback)
+        p = self.program
+        self.bus.publish(topics.TEACHING_PROGRESS, TeachingProgress(
+            program=p.name if p else "", version=self.version, sub_state=self.sub_state,
+            objects=[view(o) for o in p.objects] if p else [], command=command, ok=ok, feedback=feedback))
+
+    def _save(self, note: str) -> None:
+        self.version = self.store.save(self.program, note=note)
+
+    def _event(self, event: ServiceEvent, detail: str) -> None:
+        self.bus.publish(topics.MODE_EVENT, ModeEvent(mode=Mode.teaching, event=event, detail=detail))
+
+    # ---- inputs ---------------------------------------------------------------------------------------------
+
+    def _on_marker(self, msg: MarkerStatus, _topic: str) -> None:
+        self.marker = msg
+
+    def _on_calibration(self, msg: CalibrationResult, _topic: str) -> None:
+        with self.lock:
+            if self.sub_state == "calibrating":
+                self.sub_state = "ready"
+                self._publish(Command.calibrate, msg.ok, (
+                    f"finger calibrated for {msg.user} over {msg.samples} frames" if msg.ok
+                    else f"finger calibration failed: {msg.reason}"))
+
+    def _on_command(self, cmd: ModeCommand, _topic: str) -> None:
+        if cmd.mode is not Mode.teaching:
+            return
+        with self.lock:
+            handler = {
+                Command.teaching_mode: self._new_program, Command.calibrate: self._calibrate,
+                Command.take_point: self._take, Command.begin: self._begin, Command.end: self._end,
+                Command.delete: self._delete, Command.home: self._home,
+            }.get(cmd.command)
+            if handler is not None:
+                handler()
+
+    def _on_fingertip(self, pose: FingertipPose, _topic: str) -> None:
+        with self.lock:
+            self.last = pose
+            if self.taking is not None:
+                self._take_frame(pose)
+            if self.sub_state == "recording":
+                self._record_frame(pose)
+
+    # ---- commands -------------------------------------------------------------------------------------------
+
+    def _new_program(self) -> None:
+        stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+        marker = self.marker
+        self.program = Program(name=f"{self.settings.name_prefix}-{stamp}", provenance=Provenance(
+            camera=marker.camera if marker else "",
+            X_camera_target=(*marker.X_camera_target_translation, *marker.X_camera_target_rvec)
+            if marker and marker.valid and marker.X_camera_target_translation else None))
+        self.sub_state, self.version = "ready", 0
+        self._save("started")
+        self._publish(Command.teaching_mode, True, f"teaching {self.program.name}")
+
+    def _ensure_program(self) -> None:
+        if self.program is None:  # the service restarted inside teaching mode: carry on in a new program
+            self._new_program()
+
+    def _calibrate(self) -> None:
+        self._ensure_program()
+        self.sub_state = "calibrating"
+        self._publish(Command.calibrate, True, "calibrating: hold the fingertip on the marker")
+
+    def _take(self) -> None:
+        self._ensure_program()
+        self.taking, self.take_deadline = [], time.monotonic() + self.settings.take_point.timeout_s
+
+    def _take_frame(self, pose: FingertipPose) -> None:
+        cfg = self.settings.take_point
+        if pose.tracking is TrackingState.lost or not pose.in_target_frame:
+            self.taking = None
+            self._publish(Command.take_point, False, "no point taken: " + (
+                "the fingertip is not tracked" if pose.tracking is TrackingState.lost
+                else "no target frame (is the marker visible?)"))
+            return
+        if pose.tracking is not TrackingState.tracked:
+            return  # a predicted frame is not a measurement
+        self.taking = (self.taking + [pose])[-cfg.frames:]
+        if len(self.taking) < cfg.frames:
+            return
+        pts = np.array([p.p_target for p in self.taking])
+        mean = pts.mean(axis=0)
+        if np.max(np.linalg.norm(pts - mean, axis=1)) * 1000 > cfg.stable_mm:
+            return  # still moving: wait for a steady window
+        rvecs = [p.rvec_target for p in self.taking if p.rvec_target is not None]
+        point = TaughtPoint(p_target=tuple(map(float, mean)),
+                            rvec_target=tuple(map(float, np.mean(rvecs, axis=0))) if rvecs else None,
+                            frames=len(pts),
+                            spread_mm=float(np.sqrt(np.mean(np.sum((pts - mean) ** 2, axis=1)))) * 1000)
+        self.taking = None
+        self._add(point, Command.take_point, "point {} at x {:.1f} y {:.1f} z {:.1f} mm".format(
+            len(self.program.objects) + 1, *(1000 * mean)))
+
+    def _watch_timeouts(self) -> None:
+        while not self.stopping.wait(0.1):
+            with self.lock:
+                if self.taking is not None and time.monotonic() > self.take_deadline:
+                    self.taking = None
+                    self._publish(Command.take_point, False, "no point taken: the fingertip did not hold still "
+                                  f"for {self.settings.take_point.frames} frames")
+
+    def _begin(self) -> None:
+        self._ensure_program()
+        self.sub_state, self.recording = "recording", []
+        self._publish(Command.begin, True, "recording: move the fingertip along the path, then say 'end'")
+
+    def _record_frame(self, pose: FingertipPose) -> None:
+        if pose.tracking is TrackingState.lost or not pose.in_target_frame:
+            frames = len(self.recording)
+            self.sub_state, self.recording = "ready", []
+            reason = "tracking lost" if pose.tracking is TrackingState.lost else "no target frame"
+            self._event(ServiceEvent.recording_interrupted, reason)
+            self._publish(Command.begin, False, f"recording interrupted ({reason}): its {frames} frames are "
+                                                "not kept; say 'begin' to record again")
+            return
+        self.recording.append(pose)
+
+    def _end(self) -> None:
+        frames, self.recording = self.recording, []
+        self.sub_state = "ready"
+        cfg = self.settings.spline
+        if len(frames) < cfg.min_frames:
+            self._publish(Command.end, False, f"spline not kept: only {len(frames)} frames recorded")
+            return
+        raw = np.array([p.p_target for p in frames])
+        waypoints = spline.process(raw, cfg)
+        rvecs = [p.rvec_target for p in frames if p.rvec_target is not None]
+        obj = TaughtSpline(raw=[tuple(map(float, p)) for p in raw], waypoints=[tuple(map(float, p)) for p in waypoints],
+                           rvec_target=tuple(map(float, np.mean(rvecs, axis=0))) if rvecs else None,
+                           tolerance_mm=cfg.tolerance_mm)
+        self._add(obj, Command.end, f"spline {len(self.program.objects) + 1}: {len(raw)} frames → "
+                                    f"{len(waypoints)} waypoints")
+
+    def _add(self, obj, command: Command, feedback: str) -> None:
+        if self.last is not None:
+            self.program.provenance.finger_calibration = self.last.user
+            self.program.provenance.user = self.last.user
+        self.program.objects.append(obj)
+        self._save(command.value)
+        self._publish(command, True, feedback)
+
+    def _delete(self) -> None:
+        self._ensure_program()
+        if not self.program.objects:
+            self._publish(Command.delete, False, "nothing to delete")
+            return
+        gone = self.program.objects.pop()
+        self._save("delete")
+        self._publish(Command.delete, True, f"deleted the last {gone.kind}")
+
+    def _home(self) -> None:
+        self.taking, self.recording = None, []
+        name = self.program.name if self.program else ""
+        self.sub_state = "idle"
+        self._publish(Command.home, True, f"{name} saved" if name else "")
