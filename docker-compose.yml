@@ -138,6 +138,36 @@ services:
     secrets:
       - {source: voice, target: voice.password}
 
+  # teaching and playback: programs in build/programs.db, robot code in build/programs/
+  teaching:
+    <<: *service
+    build:
+      context: .
+      dockerfile: docker/service.Dockerfile
+      args:
+        EXTRAS: teaching
+    image: nocode-hrc/teaching:latest
+    command: ["python", "-m", "services.teaching"]
+    volumes:
+      - ./build:/app/build
+    secrets:
+      - {source: teaching, target: teaching.password}
+
+  playback:
+    <<: *service
+    build:
+      context: .
+      dockerfile: docker/service.Dockerfile
+      args:
+        EXTRAS: teaching
+    image: nocode-hrc/teaching:latest
+    command: ["python", "-m", "services.playback"]
+    volumes:
+      - ./build:/app/build
+      - ./config:/app/config:ro
+    secrets:
+      - {source: playback, target: playback.password}
+
   # the simulated UR10: its RTDE, dashboard and script ports on the compose network (host sim_robot)
   sim_robot:
     <<: *robot
@@ -224,3 +254,5 @@ secrets:
   sim_robot: {file: ./build/broker/secrets/sim_robot.password}
   robot_bridge: {file: ./build/broker/secrets/robot_bridge.password}
   handeye: {file: ./build/broker/secrets/handeye.password}
+  teaching: {file: ./build/broker/secrets/teaching.password}
+  playback: {file: ./build/broker/secrets/playback.password}

@@ -11,3 +11,5 @@ tool:
   approach_m: 0.05       # start and end above the path
   lift_m: 0.03           # lift between objects (not between two points)
   X_flange_tcp: [0, 0, 0, 0, 0, 0]
+  transfer_speed_mps: 0.25  # from where the robot is to the approach pose
+  transfer_acceleration_mps2: 1.0

@@ -326,6 +326,46 @@ channels:
     messages:
       HandEyeResult:
         $ref: '#/components/messages/HandEyeResult'
+  teaching:
+    address: nocode/v1/{cell}/{service}/teaching
+    description: 'Retained: the program being taught, its points and splines, the latest answer.'
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - teaching
+    messages:
+      TeachingProgress:
+        $ref: '#/components/messages/TeachingProgress'
+  playback:
+    address: nocode/v1/{cell}/{service}/playback
+    description: 'Retained: the loaded program, parameters, dry-run path and playing progress.'
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - playback
+    messages:
+      PlaybackProgress:
+        $ref: '#/components/messages/PlaybackProgress'
+  playback_parameters:
+    address: nocode/v1/{cell}/{service}/playback_parameters
+    description: Playback parameters in SI units from the GUI or keyboard.
+    parameters:
+      cell:
+        description: Work cell id.
+      service:
+        description: Publishing service (the broker account).
+        enum:
+        - gui
+        - cli
+    messages:
+      PlaybackParametersSet:
+        $ref: '#/components/messages/PlaybackParametersSet'
 operations:
   publish_status:
     action: send
@@ -567,6 +607,36 @@ operations:
       mqtt:
         qos: 1
         retain: true
+  publish_teaching:
+    action: send
+    channel:
+      $ref: '#/channels/teaching'
+    messages:
+    - $ref: '#/channels/teaching/messages/TeachingProgress'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: true
+  publish_playback:
+    action: send
+    channel:
+      $ref: '#/channels/playback'
+    messages:
+    - $ref: '#/channels/playback/messages/PlaybackProgress'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: true
+  publish_playback_parameters:
+    action: send
+    channel:
+      $ref: '#/channels/playback_parameters'
+    messages:
+    - $ref: '#/channels/playback_parameters/messages/PlaybackParametersSet'
+    bindings:
+      mqtt:
+        qos: 1
+        retain: false
 components:
   messages:
     ServiceStatus:
@@ -713,6 +783,24 @@ components:
       contentType: application/json
       payload:
         $ref: '#/components/schemas/HandEyeResult'
+    TeachingProgress:
+      name: TeachingProgress
+      title: TeachingProgress
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/TeachingProgress'
+    PlaybackProgress:
+      name: PlaybackProgress
+      title: PlaybackProgress
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/PlaybackProgress'
+    PlaybackParametersSet:
+      name: PlaybackParametersSet
+      title: PlaybackParametersSet
+      contentType: application/json
+      payload:
+        $ref: '#/components/schemas/PlaybackParametersSet'
   schemas:
     Availability:
       enum:
@@ -1595,6 +1683,39 @@ components:
       - acceleration_mps2
       title: MoveTo
       type: object
+    ObjectView:
+      additionalProperties: false
+      description: A taught object as the GUI shows it (target frame, m).
+      properties:
+        kind:
+          enum:
+          - point
+          - spline
+          title: Kind
+          type: string
+        points:
+          description: The point, or the spline's robot waypoints.
+          items:
+            maxItems: 3
+            minItems: 3
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          title: Points
+          type: array
+        raw_points:
+          default: 0
+          description: Frames recorded (splines).
+          minimum: 0
+          title: Raw Points
+          type: integer
+      required:
+      - kind
+      - points
+      title: ObjectView
+      type: object
     Outcome:
       enum:
       - accepted
@@ -1602,6 +1723,126 @@ components:
       - help
       title: Outcome
       type: string
+    PlaybackParametersSet:
+      additionalProperties: false
+      description: 'From the GUI (when it is too noisy to speak): parameters in SI units, refused when out of range.'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        speed_mps:
+          anyOf:
+          - exclusiveMinimum: 0
+            type: number
+          - type: 'null'
+          default: null
+          title: Speed Mps
+        acceleration_mps2:
+          anyOf:
+          - exclusiveMinimum: 0
+            type: number
+          - type: 'null'
+          default: null
+          title: Acceleration Mps2
+        blend_m:
+          anyOf:
+          - minimum: 0
+            type: number
+          - type: 'null'
+          default: null
+          title: Blend M
+        motion:
+          anyOf:
+          - enum:
+            - linear
+            - process
+            type: string
+          - type: 'null'
+          default: null
+          title: Motion
+      title: PlaybackParametersSet
+      type: object
+    PlaybackProgress:
+      additionalProperties: false
+      description: 'Retained: the loaded program, its parameters, and how far the robot is.'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        program:
+          default: ''
+          title: Program
+          type: string
+        version:
+          default: 0
+          minimum: 0
+          title: Version
+          type: integer
+        sub_state:
+          title: Sub State
+          type: string
+        speed_mps:
+          default: 0.0
+          minimum: 0
+          title: Speed Mps
+          type: number
+        acceleration_mps2:
+          default: 0.0
+          minimum: 0
+          title: Acceleration Mps2
+          type: number
+        blend_m:
+          default: 0.0
+          minimum: 0
+          title: Blend M
+          type: number
+        motion:
+          default: linear
+          title: Motion
+          type: string
+        waypoints:
+          default: 0
+          minimum: 0
+          title: Waypoints
+          type: integer
+        waypoint:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          default: null
+          title: Waypoint
+        path_base:
+          description: 'Dry run: the TCP path in the base frame.'
+          items:
+            maxItems: 3
+            minItems: 3
+            prefixItems:
+            - type: number
+            - type: number
+            - type: number
+            type: array
+          title: Path Base
+          type: array
+        code_dir:
+          default: ''
+          description: Where the robot code (URScript, KRL, RAPID, JSON, CSV) was written.
+          title: Code Dir
+          type: string
+        command:
+          anyOf:
+          - $ref: '#/components/schemas/Command'
+          - type: 'null'
+          default: null
+        ok:
+          default: true
+          title: Ok
+          type: boolean
+        feedback:
+          default: ''
+          title: Feedback
+          type: string
+      required:
+      - sub_state
+      title: PlaybackProgress
+      type: object
     PreviewImage:
       additionalProperties: false
       description: 'Reduced-rate annotated view for the GUI (QoS 0): landmarks, marker axes, the path so far.'
@@ -1961,6 +2202,46 @@ components:
       required:
       - pressed
       title: TalkButton
+      type: object
+    TeachingProgress:
+      additionalProperties: false
+      description: 'Retained: the program being taught, its objects, and the answer to the latest command.'
+      properties:
+        header:
+          $ref: '#/components/schemas/Header'
+        program:
+          title: Program
+          type: string
+        version:
+          default: 0
+          minimum: 0
+          title: Version
+          type: integer
+        sub_state:
+          title: Sub State
+          type: string
+        objects:
+          items:
+            $ref: '#/components/schemas/ObjectView'
+          title: Objects
+          type: array
+        command:
+          anyOf:
+          - $ref: '#/components/schemas/Command'
+          - type: 'null'
+          default: null
+        ok:
+          default: true
+          title: Ok
+          type: boolean
+        feedback:
+          default: ''
+          title: Feedback
+          type: string
+      required:
+      - program
+      - sub_state
+      title: TeachingProgress
       type: object
     TrackingState:
       enum:

@@ -203,3 +203,40 @@ def test_a_second_client_connects_after_a_clean_disconnect(rtde):
         again = rtde_receive.RTDEReceiveInterface(host)
         assert len(again.getActualQ()) == 6
         again.disconnect()
+
+
+def _send_script(host: str, text: str) -> None:
+    import socket
+    with socket.create_connection((host, 30003), timeout=5) as s:
+        s.sendall(text.encode())
+
+
+def test_generated_urscript_runs_as_a_program_on_the_controller(rtde):
+    """What playback writes for a UR controller, sent to the script port as a user would, runs as-is."""
+    from services.playback.codegen import CodeHeader, urscript
+    from services.playback.convert import RobotWaypoint
+    from shared.program import PlaybackParameters
+
+    host, receive, control, _, _ = rtde
+    start = receive.getActualTCPPose()
+    corner, end = offset(start, 0.06), offset(start, 0.06, 0.06, -0.02)
+    waypoints = [RobotWaypoint(tuple(corner), 0.01, "spline"), RobotWaypoint(tuple(end), 0.0, "spline")]
+    text = urscript(CodeHeader("on sim", 1, "2026-01-01T00:00:00+00:00"), waypoints,
+                    PlaybackParameters(speed_mps=0.2, acceleration_mps2=1.0, blend_m=0.01, motion="process"))
+    samples = []
+    with hang_guard():
+        _send_script(host, text)
+        assert eventually(control.isProgramRunning)
+        deadline = time.monotonic() + 10
+        while control.isProgramRunning() and time.monotonic() < deadline:
+            samples.append(receive.getActualTCPPose()[:3])
+            time.sleep(0.004)
+        assert 1000 * np.linalg.norm(np.subtract(settled(receive)[:3], end[:3])) < 0.1
+        closest_mm = 1000 * min(np.linalg.norm(np.subtract(p, corner[:3])) for p in samples)
+        assert 1.0 < closest_mm < 10.0  # blended through the corner
+        _send_script(host, "def broken():\n  movel(pose_var, a=1, v=0.1)\nend\n")  # not a literal: refused
+        time.sleep(0.1)
+        assert not control.isProgramRunning()
+        assert np.allclose(receive.getActualTCPPose()[:3], end[:3], atol=1e-7)
+        assert control.reuploadScript()
+        assert eventually(control.isProgramRunning, 5)

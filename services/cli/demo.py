@@ -17,8 +17,7 @@ from services.cli.robot import RobotClient, handeye_lines, state_text
 from shared import topics
 from shared.bus import Bus, BusError
 from shared.config import ConfigError, load_settings
-from shared.messages import (CalibrationResult, CameraState, CameraStatus, FingertipPose, HandPosition, TalkButton,
-                             Utterance)
+from shared.messages import TalkButton, Utterance
 
 SESSION = [
     ("A mode change mid-recording is refused, with the way out", ["begin", "playback mode", "end"]),
@@ -31,12 +30,12 @@ SESSION = [
 
 
 class Watcher:
-    """The vision side of the demo: camera state, calibration results and a sample of fingertip poses."""
+    """What the demo listens to besides the FSM: camera states and the utterances the voice service heard."""
 
     def __init__(self, settings: CliSettings):
         self.bus = Bus(settings.bus, settings.cell, "cli", persistent=False)
         self.events: queue.Queue = queue.Queue()
-        for channel in (topics.CAMERA, topics.CALIBRATION, topics.FINGERTIP, topics.HAND, topics.UTTERANCE):
+        for channel in (topics.CAMERA, topics.UTTERANCE):
             self.bus.subscribe(channel, lambda msg, topic: self.events.put(msg))
         self.bus.start(wait_s=15)
 
@@ -50,45 +49,6 @@ class Watcher:
             if accept(msg):
                 return msg
         return None
-
-
-def fingertip_line(p: FingertipPose) -> str:
-    where = ("no target frame" if p.p_target is None else
-             "x {:6.1f}  y {:6.1f}  z {:5.1f} mm (marker frame)".format(*(1000 * v for v in p.p_target)))
-    return f"  frame {p.frame_number:4d}  {p.tracking.value:<9} {where}"
-
-
-def teaching_with_the_camera(client: IntentClient, watcher: Watcher, pace: float) -> None:
-    print("\n== Teaching camera: calibrate the fingertip on the marker, then follow it", flush=True)
-    streaming = watcher.wait(lambda m: isinstance(m, CameraStatus) and m.header.source == "vision"
-                             and m.state is CameraState.streaming, 30)
-    if streaming is None:
-        print("  (no teaching camera is streaming: skipped)")
-        return
-    for phrase in ("teaching mode", "calibrate"):
-        print(f"> {phrase}")
-        print("\n".join(result_lines(client.say(phrase))))
-    result = watcher.wait(lambda m: isinstance(m, CalibrationResult), 20)
-    if result is None:
-        print("  calibration: no result")
-    elif result.ok:
-        print("  calibration of {}: offset along/across/up {:.1f} / {:.1f} / {:.1f} mm over {} frames".format(
-            result.user, *result.offset_finger_mm, result.samples))
-    else:
-        print(f"  calibration failed: {result.reason}")
-    until, next_line = time.monotonic() + 12, 0.0
-    while time.monotonic() < until:
-        pose = watcher.wait(lambda m: isinstance(m, FingertipPose), 2)
-        if pose is None:
-            break
-        if time.monotonic() >= next_line:
-            print(fingertip_line(pose), flush=True)
-            next_line = time.monotonic() + 0.7
-    hand = watcher.wait(lambda m: isinstance(m, HandPosition) and m.p_camera is not None, 5)
-    if hand is not None:
-        print("  teleoperation camera: palm at x {:.0f} y {:.0f} z {:.0f} mm (camera frame)".format(
-            *(1000 * v for v in hand.p_camera)))
-    time.sleep(pace)
 
 
 def speaking(client: IntentClient, watcher: Watcher, utterances: int = 5) -> None:
@@ -132,6 +92,35 @@ def robot_session(settings: CliSettings, client: IntentClient, pace: float) -> N
         print("\n".join(result_lines(client.say("home"))))
 
 
+def contour_task(settings: CliSettings) -> None:
+    """Task (d) of the design's benchmark, end to end: taught by finger and voice from the looping camera
+    recording, saved, converted with the hand-eye result, played on the simulated UR10, compared."""
+    from services.cli.tasks import TASKS
+    from services.playback.e2e import ScriptedUser, plot, run_task
+    from services.sim_robot.config import SimRobotSettings
+    from services.sim_robot.world import X_base_target
+    from shared.config import REPO_ROOT
+    from shared.program_store import ProgramStore
+
+    task = TASKS["d"]()
+    print(f"\n== Task (d): {task.title}, taught with the finger, played on the robot", flush=True)
+    print("  (waiting for the camera's recording to start again)", flush=True)
+    out = REPO_ROOT / "build" / "demo"
+    out.mkdir(parents=True, exist_ok=True)
+    with ScriptedUser(settings.bus, settings.cell) as user:
+        try:
+            outcome = run_task(user, task, X_base_target(SimRobotSettings().target))
+        except RuntimeError as exc:
+            print(f"  ✗ {exc}")
+            return
+    ProgramStore(REPO_ROOT / "build" / "programs.db").export(outcome.program, out / f"{outcome.program}.json")
+    print(f"  {outcome.spline_waypoints} robot waypoints; executed path vs the true contour: max "
+          f"{outcome.max_mm:.2f} mm, mean {outcome.mean_mm:.2f} mm")
+    print(f"  program: {out / (outcome.program + '.json')}")
+    print(f"  robot code (URScript, KRL, RAPID, JSON, CSV): {REPO_ROOT / 'build' / 'programs'}")
+    print(f"  plot of taught vs executed path: {plot(outcome, out / 'task_d.png')}", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m services.cli.demo")
     parser.add_argument("--pace", type=float, default=0.8, help="seconds between commands")
@@ -143,10 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         watcher = None if args.no_camera else Watcher(settings)
         with IntentClient(settings.bus, settings.cell, timeout_s=15.0) as client:
             print("demo: FSM is", state_line(client.wait_state()), flush=True)
-            if watcher is not None:
-                teaching_with_the_camera(client, watcher, args.pace)
-            else:
-                print("\n".join(result_lines(client.say("teaching mode"))))
+            print("\n".join(result_lines(client.say("teaching mode"))))
             for title, phrases in SESSION:
                 print(f"\n== {title}", flush=True)
                 for phrase in phrases:
@@ -162,6 +148,8 @@ def main(argv: list[str] | None = None) -> int:
                 speaking(client, watcher)
             if not args.no_robot:
                 robot_session(settings, client, args.pace)
+                if watcher is not None:
+                    contour_task(settings)
             print("\ndemo: done", flush=True)
             return 0
     except (ConfigError, BusError, NoAnswer) as exc:

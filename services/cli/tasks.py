@@ -7,13 +7,18 @@ given frame numbers, and the ground truth: the true points and paths."""
 
 from __future__ import annotations
 
+import argparse
+import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from services.vision import scenarios as S
 from services.vision.synthetic import FrameSpec
 
+SEED = 7
+HAND = "none_00b85ea4"
 Z = S.FINGER_HEIGHT_M
 CORNERS = {"A": (-0.07, -0.105), "B": (0.07, -0.105), "C": (0.07, -0.185), "D": (-0.07, -0.185)}
 CURVE_C1 = [(-0.07, -0.15), (-0.035, -0.115), (0.0, -0.15), (0.035, -0.18), (0.07, -0.15)]
@@ -103,3 +108,39 @@ def task_d() -> Task:
 
 
 TASKS = {"a": task_a, "b": task_b, "c": task_c, "d": task_d}
+
+
+def recording(task: Task, folder: Path) -> Path:
+    """The task's recording, generated once per seed (fixture photographs → .db3 with ground truth)."""
+    from services.vision.make_recording import scene
+    from services.vision.recording import write_synthetic
+
+    path = Path(folder) / f"task_{task.key}_seed{SEED}.db3"
+    if not path.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.stem + ".partial.db3")
+        truth = write_synthetic(tmp, scene(HAND, SEED), task.frames)
+        truth.rename(path.with_suffix(".truth.json"))
+        tmp.rename(path)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    """python -m services.cli.tasks --out build/recordings/tasks a b c d: write the tasks' recordings."""
+    from services.vision.synthetic import FixturesMissing
+
+    parser = argparse.ArgumentParser(prog="python -m services.cli.tasks")
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("tasks", nargs="+", choices=sorted(TASKS))
+    args = parser.parse_args(argv)
+    try:
+        for key in args.tasks:
+            print(f"tasks: {recording(TASKS[key](), args.out)}")
+    except FixturesMissing as exc:
+        print(f"tasks: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

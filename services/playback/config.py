@@ -20,6 +20,8 @@ class ToolPolicy(BaseModel):
     approach_m: float = Field(0.05, ge=0, le=0.3, description="Start and end this far above the path.")
     lift_m: float = Field(0.03, ge=0, le=0.3, description="Lift between objects (not between two points).")
     X_flange_tcp: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    transfer_speed_mps: float = Field(0.25, gt=0, le=1.0, description="From where the robot is to the approach.")
+    transfer_acceleration_mps2: float = Field(1.0, gt=0, le=5.0)
 
 
 class PlaybackSettings(ServiceSettings):

@@ -16,31 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from services.cli.client import IntentClient
-from services.cli.tasks import Task
+from services.cli.tasks import Task, recording
 from shared import topics
 from shared.bus import Bus
 from shared.config import BusSettings
 from shared.messages import (CameraState, CameraStatus, FingertipPose, Outcome, PlaybackProgress, RobotState,
                              TeachingProgress)
-
-SEED = 7
-HAND = "none_00b85ea4"
-
-
-def recording(task: Task, folder: Path) -> Path:
-    """The task's recording, generated once per seed (fixture photographs → .db3 with ground truth)."""
-    from services.vision.make_recording import scene
-    from services.vision.recording import write_synthetic
-
-    path = Path(folder) / f"task_{task.key}_seed{SEED}.db3"
-    if not path.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.stem + ".partial.db3")
-        truth = write_synthetic(tmp, scene(HAND, SEED), task.frames)
-        truth.rename(path.with_suffix(".truth.json"))
-        tmp.rename(path)
-    return path
-
 
 @dataclass
 class Outcome_:
@@ -89,9 +70,11 @@ class ScriptedUser:
         self.echo(f"  > {phrase:<16} {'✓' if ok else '✗ ' + result.reason}")
         return ok
 
-    def teach(self, task: Task, timeout_s: float = 120.0) -> TeachingProgress | None:
+    def teach(self, task: Task, timeout_s: float = 120.0, from_first_frame: bool = False) -> TeachingProgress | None:
+        """Say each phrase when its frame arrives. from_first_frame: the camera loops its recording, so wait
+        for it to start again before the first phrase. Ends when the recording ends (or wraps round)."""
         pending = sorted(task.say.items())
-        last_progress = None
+        last_progress, last_frame, started = None, 0, not from_first_frame
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             try:
@@ -103,6 +86,14 @@ class ScriptedUser:
                 if msg.feedback and msg.command is not None:
                     self.echo(f"    teaching: {msg.feedback}")
             elif isinstance(msg, FingertipPose):
+                wrapped = msg.frame_number < last_frame
+                last_frame = msg.frame_number
+                if not started:
+                    started = wrapped or msg.frame_number <= 3
+                    if not started:
+                        continue
+                elif wrapped or msg.frame_number >= len(task.frames) - 2:
+                    break
                 while pending and msg.frame_number >= pending[0][0]:
                     self.say(pending.pop(0)[1])
             elif isinstance(msg, CameraStatus) and msg.state is CameraState.ended:
@@ -168,8 +159,10 @@ def _densify(line: np.ndarray, step: float = 0.001) -> np.ndarray:
 
 def deviations(task: Task, X_base_target: np.ndarray, executed: np.ndarray) -> np.ndarray:
     """Every deviation in metres: each true point to the nearest TCP sample (the robot stops on it); each
-    true path sample to the executed path, and each executed sample that projects inside a true path
-    back to it (approach and lift moves project onto its ends and are left out)."""
+    true path sample to the executed path; and each executed sample near the table (within 10 mm of the
+    path's height) that projects inside a true path, back to it. Approach, lift and transfer moves run
+    above the table and project onto the ends: they are left out of the second direction, and any real
+    departure from the path still shows in the first."""
     to_base = lambda p: (X_base_target[:3, :3] @ np.asarray(p).T).T + X_base_target[:3, 3]  # noqa: E731
     out = []
     for p in task.points:
@@ -179,7 +172,8 @@ def deviations(task: Task, X_base_target: np.ndarray, executed: np.ndarray) -> n
         d_truth, _ = _polyline_distance(truth, executed)
         d_exec, along = _polyline_distance(executed, truth)
         length = np.sum(np.linalg.norm(np.diff(truth, axis=0), axis=1))
-        inside = (along > 0.003 / length) & (along < 1 - 0.003 / length)
+        height = np.abs(executed[:, 2] - np.interp(along, np.linspace(0, 1, len(truth)), truth[:, 2]))
+        inside = (along > 0.003 / length) & (along < 1 - 0.003 / length) & (height < 0.010)
         out += list(d_truth) + list(d_exec[inside])
     return np.array(out)
 
@@ -190,17 +184,21 @@ def taught_in_base(progress: TeachingProgress | None, X_base_target: np.ndarray)
     return [(X_base_target[:3, :3] @ np.array(o.points).T).T + X_base_target[:3, 3] for o in progress.objects]
 
 
-def run_task(user: ScriptedUser, task: Task, X_base_target_true: np.ndarray, start_vision) -> Outcome_:
-    """start_vision(recording) starts the teaching camera on the task's recording and returns a stopper."""
+def run_task(user: ScriptedUser, task: Task, X_base_target_true: np.ndarray, start_vision=None) -> Outcome_:
+    """start_vision(task) starts the teaching camera on the task's recording and returns a stopper; None:
+    the camera already loops the task's recording (make demo)."""
     log: list[str] = []
     echo = user.echo
     user.echo = lambda line: (log.append(line), echo(line))
     try:
-        stop_vision = start_vision(task)
-        try:
-            progress = user.teach(task)
-        finally:
-            stop_vision()
+        if start_vision is None:
+            progress = user.teach(task, from_first_frame=True)
+        else:
+            stop_vision = start_vision(task)
+            try:
+                progress = user.teach(task)
+            finally:
+                stop_vision()
         played = user.play()
     finally:
         user.echo = echo

@@ -40,6 +40,7 @@ class PlaybackService:
         self.params = PlaybackParameters()
         self.waypoints: list[RobotWaypoint] = []
         self.command_id: str | None = None
+        self.transferring = False
         self.waypoint: int | None = None
         self.code_dir = ""
         self.path_base: list = []
@@ -113,13 +114,17 @@ class PlaybackService:
         with self.lock:
             if result.command_id != self.command_id:
                 return
+            if self.transferring and result.outcome is RobotOutcome.done:
+                self.transferring = False
+                self._send_path()
+                return
             if result.outcome is RobotOutcome.progress:
                 self.waypoint = result.waypoint
                 self._publish(Command.play, True, f"waypoint {result.waypoint} of {len(self.waypoints)}")
                 return
             if result.outcome is RobotOutcome.accepted:
                 return
-            self.command_id, self.waypoint = None, None
+            self.command_id, self.waypoint, self.transferring = None, None, False
             was_playing, self.sub_state = self.sub_state == "playing", "ready"
             if result.outcome is RobotOutcome.done:
                 self._publish(Command.play, True, f"{self.program.name} played")
@@ -219,11 +224,19 @@ class PlaybackService:
             self._event(ServiceEvent.command_failed, "nothing to play")
             return
         self.sub_state, self.waypoint = "playing", None
+        tool = self.settings.tool
+        # to the approach pose at the transfer speed first, then the program at its own speed
+        self.transferring = True
+        self.command_id = self._send({"kind": "move_to", "pose": self.waypoints[0].pose,
+                                      "speed_mps": tool.transfer_speed_mps,
+                                      "acceleration_mps2": tool.transfer_acceleration_mps2})
+        self._publish(Command.play, True, f"playing {self.program.name}: {len(self.waypoints)} waypoints")
+
+    def _send_path(self) -> None:
         self.command_id = self._send({
             "kind": "move_path", "speed_mps": self.params.speed_mps,
             "acceleration_mps2": self.params.acceleration_mps2, "process": self.params.motion == "process",
             "waypoints": [{"pose": w.pose, "blend_m": w.blend_m} for w in self.waypoints]})
-        self._publish(Command.play, True, f"playing {self.program.name}: {len(self.waypoints)} waypoints")
 
     def _stop(self, command: Command) -> None:
         if self.command_id is not None:

@@ -16,7 +16,7 @@ import struct
 import time
 
 from services.robot_bridge.backend import BackendRefused, BackendState, BackendUnavailable
-from shared.messages import Pose6, SafetyState
+from shared.messages import SafetyState
 
 log = logging.getLogger(__name__)
 RTDE_PORT, DASHBOARD_PORT = 30004, 29999

@@ -1,0 +1,32 @@
+"""The first whole loop: task (d) of the design's benchmark (a curved contour) taught from a synthetic
+recording by a scripted user, saved, converted with the hand-eye result, played on the simulated UR10,
+and the executed TCP path compared with the true one. The benchmark (make bench-e2e) runs all four tasks."""
+
+from __future__ import annotations
+
+import pytest
+
+from services.cli.tasks import TASKS
+from services.playback.e2e import SimulatedCell, run_task
+from services.sim_robot.config import SimRobotSettings
+from services.sim_robot.urscript import parse
+from services.sim_robot.world import X_base_target
+from services.vision.synthetic import FixturesMissing
+from shared.config import REPO_ROOT
+from shared.program_store import ProgramStore
+
+
+@pytest.mark.timeout(600)
+def test_contour_taught_by_finger_is_played_on_the_robot_within_the_design_accuracy(tmp_path):
+    task = TASKS["d"]()
+    try:
+        with SimulatedCell(tmp_path, REPO_ROOT / "build" / "recordings" / "tasks") as cell, cell.user() as user:
+            outcome = run_task(user, task, X_base_target(SimRobotSettings().target), cell.start_vision)
+    except FixturesMissing as exc:
+        pytest.skip(f"hand photographs not available: {exc}")
+    program = ProgramStore(tmp_path / "programs.db").load(outcome.program)
+    assert [o.kind for o in program.objects] == ["spline"]
+    assert 5 <= outcome.spline_waypoints <= 60  # simplified, not one waypoint per frame
+    assert outcome.max_mm <= 6.0, outcome.log  # the design reported 6 mm; the benchmark's target is 3
+    scripts = list((tmp_path / "programs").glob("*/*.script"))
+    assert len(scripts) == 1 and parse(scripts[0].read_text()).statements

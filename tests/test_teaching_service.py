@@ -1,0 +1,112 @@
+"""The teaching service over the real broker with the FSM: the fingertip stream comes from a publisher on the
+vision account (what the vision service sends), the commands from the keyboard through the FSM."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from services.cli.client import IntentClient
+from shared import topics
+from shared.bus import Bus
+from shared.harness import bus_settings
+from shared.messages import FingertipPose, FsmState, ModeEvent, TeachingProgress, TrackingState
+from shared.program_store import ProgramStore
+
+
+@pytest.fixture
+def teaching(broker, fsm, start_service, client, tmp_path):
+    db = tmp_path / "programs.db"
+    start_service("teaching", env={"NOCODE_DATABASE": str(db)})
+    camera = Bus(bus_settings(broker.files), "cell1", "vision", persistent=False)
+    camera.start(wait_s=10)
+    rec = client().watch(topics.TEACHING_PROGRESS, "teaching").watch(topics.FSM_STATE, "fsm") \
+        .watch(topics.MODE_EVENT, "teaching").start()
+    with IntentClient(bus_settings(broker.files), "cell1") as keyboard:
+        yield Teach(keyboard, camera, rec, ProgramStore(db))
+    camera.close(publish_offline=False)
+
+
+class Teach:
+    def __init__(self, keyboard, camera, rec, store):
+        self.keyboard, self.camera, self.rec, self.store = keyboard, camera, rec, store
+        self.frame = 0
+
+    def say(self, phrase: str):
+        return self.keyboard.say(phrase)
+
+    def frames(self, points, tracking=TrackingState.tracked, in_target=True, rate_hz=100.0):
+        for p in points:
+            self.frame += 1
+            self.camera.publish(topics.FINGERTIP, FingertipPose(
+                camera="sim", frame_number=self.frame, frame_stamp=self.frame / 30, tracking=tracking,
+                in_target_frame=in_target, p_target=tuple(p) if in_target else None, confidence=0.9,
+                latency_s=0.01, user="alice"))
+            time.sleep(1 / rate_hz)
+
+    def progress(self, predicate, timeout_s=5.0) -> TeachingProgress:
+        return self.rec.wait_for(TeachingProgress, predicate, timeout_s)
+
+
+def noisy(p, n, sigma=0.0003, seed=0):
+    rng = np.random.default_rng(seed)
+    return [np.asarray(p) + rng.normal(0, sigma, 3) for _ in range(n)]
+
+
+def test_take_point_averages_stable_frames_and_saves_a_version(teaching):
+    teaching.say("teaching mode")
+    teaching.say("take point")
+    teaching.frames(noisy([0.02, -0.1, 0.012], 15))
+    done = teaching.progress(lambda p: p.command == "take_point" and p.ok)
+    assert len(done.objects) == 1
+    assert np.allclose(done.objects[0].points[0], [0.02, -0.1, 0.012], atol=0.0004)
+    program = teaching.store.load(done.program)
+    assert program.objects[0].frames == 10 and program.provenance.user == "alice"
+    assert len(teaching.store.versions(done.program)) == done.version
+
+
+@pytest.mark.parametrize("tracking,in_target,reason", [
+    (TrackingState.lost, False, "not tracked"), (TrackingState.tracked, False, "no target frame")])
+def test_take_point_is_refused_without_tracking_or_target_frame(teaching, tracking, in_target, reason):
+    teaching.say("teaching mode")
+    teaching.say("take point")
+    teaching.frames([[0.0, -0.1, 0.012]] * 3, tracking=tracking, in_target=in_target)
+    refused = teaching.progress(lambda p: p.command == "take_point" and not p.ok)
+    assert reason in refused.feedback and refused.objects == []
+
+
+def test_a_moving_finger_gives_no_point_until_it_holds_still(teaching):
+    teaching.say("teaching mode")
+    teaching.say("take point")
+    teaching.frames([[0.002 * i, -0.1, 0.012] for i in range(20)])  # 2 mm per frame: never stable
+    refused = teaching.progress(lambda p: p.command == "take_point" and not p.ok, timeout_s=6)
+    assert "did not hold still" in refused.feedback
+
+
+def test_begin_end_records_a_simplified_spline_and_delete_removes_it(teaching):
+    teaching.say("teaching mode")
+    teaching.say("begin spline")
+    s = np.linspace(0, 1, 120)
+    path = np.column_stack([0.1 * s - 0.05, -0.12 + 0.02 * np.sin(np.pi * s), np.full_like(s, 0.012)])
+    teaching.frames(path + np.random.default_rng(2).normal(0, 0.0003, path.shape), rate_hz=200)
+    teaching.say("end spline")
+    done = teaching.progress(lambda p: p.command == "end" and p.ok)
+    spline = done.objects[0]
+    assert spline.kind == "spline" and spline.raw_points == 120 and 3 <= len(spline.points) <= 30
+    teaching.say("delete")
+    gone = teaching.progress(lambda p: p.command == "delete" and p.ok)
+    assert gone.objects == []
+    assert teaching.store.load(done.program, version=done.version).objects[0].kind == "spline"
+
+
+def test_tracking_lost_while_recording_drops_the_spline_and_tells_the_fsm(teaching):
+    teaching.say("teaching mode")
+    teaching.say("begin spline")
+    teaching.frames([[0.001 * i, -0.1, 0.012] for i in range(20)])
+    teaching.frames([[0, 0, 0]], tracking=TrackingState.lost, in_target=False)
+    interrupted = teaching.progress(lambda p: p.command == "begin" and not p.ok)
+    assert "interrupted" in interrupted.feedback and interrupted.objects == []
+    teaching.rec.wait_for(ModeEvent, lambda e: e.event == "recording_interrupted")
+    teaching.rec.wait_for(FsmState, lambda s: s.mode == "teaching" and s.sub_state == "ready")
