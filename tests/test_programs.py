@@ -172,3 +172,27 @@ def test_conversion_to_the_base_frame(tmp_path):
         load_X_base_target(tmp_path / "missing.yaml")
     with pytest.raises(ConversionError, match="no points or splines"):
         to_base(Program(name="empty"), X, ToolPolicy())
+
+
+def test_program_commands_from_the_keyboard(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    from shared.config import REPO_ROOT
+
+    (tmp_path / "a.json").write_text(program("from file").model_dump_json())
+    calibration = tmp_path / "cal.yaml"
+    calibration.write_text("X_base_target: {xyz: [0.6, -0.3, 0.0], rvec: [0.0, 0.0, 0.0]}\n")
+    env = {**os.environ, "NOCODE_DATABASE": str(tmp_path / "p.db"), "NOCODE_CALIBRATION": str(calibration)}
+
+    def nocode(*args):
+        return subprocess.run([sys.executable, "-m", "services.cli", "program", *args], cwd=REPO_ROOT, env=env,
+                              capture_output=True, text=True, timeout=60)
+
+    assert nocode("import", str(tmp_path / "a.json")).returncode == 0
+    assert "from file" in nocode("list").stdout
+    krl = nocode("code", "from file", "--format", "krl")
+    assert krl.returncode == 0 and krl.stdout.count("LIN {") == 3 + 2  # 3 points, approach and retract
+    missing = nocode("show", "nothing")
+    assert missing.returncode == 1 and "no program named 'nothing'" in missing.stderr

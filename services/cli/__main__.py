@@ -6,6 +6,8 @@
   nocode robot state|square|stop|estop|reset|handeye
                               the robot bridge: its state, a small square path, stop, emergency stop,
                               release a stop, hand-eye calibration
+  nocode program list|show|versions|rename|copy|delete|export|import|code
+                              the taught programs, and their robot code
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import sys
 from services.cli.client import IntentClient, NoAnswer
 from services.cli.config import CliSettings
 from services.cli.render import result_lines, state_line
+from services.cli import programs
 from services.cli.robot import RobotClient, handeye_lines, state_text
 from shared.bus import BusError
 from shared.config import ConfigError, load_settings
@@ -83,8 +86,11 @@ def main(argv: list[str] | None = None) -> int:
     robot.add_parser("reset")
     robot.add_parser("estop").add_argument("reason", nargs="*")
     robot.add_parser("handeye").add_argument("--views", type=int, default=15)
+    programs.add_parser(sub)
     args = parser.parse_args(argv)
     try:
+        if args.action == "program":
+            return programs.run(args)
         settings = load_settings(CliSettings)
         if args.action == "robot":
             return _robot(args, settings)
