@@ -30,3 +30,20 @@ def test_contour_taught_by_finger_is_played_on_the_robot_within_the_design_accur
     assert outcome.max_mm <= 6.0, outcome.log  # the design reported 6 mm; the benchmark's target is 3
     scripts = list((tmp_path / "programs").glob("*/*.script"))
     assert len(scripts) == 1 and parse(scripts[0].read_text()).statements
+
+
+def test_deviation_measure_ignores_moves_above_the_table_and_catches_a_bump():
+    import numpy as np
+
+    from services.cli.tasks import Task
+    from services.playback.e2e import deviations
+
+    line_1 = np.array([[x, -0.10, 0.012] for x in np.linspace(-0.05, 0.05, 50)])
+    line_2 = line_1 + [0.0, -0.08, 0.0]  # a parallel edge 80 mm away
+    task = Task("t", "two edges", paths=[line_1, line_2])
+    up = [0.0, 0.0, 0.03]
+    executed = np.vstack([line_1[0] + up, line_1, line_1[-1] + up, line_2[0] + up, line_2, line_2[-1] + up])
+    assert deviations(task, np.eye(4), executed).max() < 1e-3
+    bumped = executed.copy()
+    bumped[25, 1] += 0.005  # 5 mm off the first edge in the middle
+    assert deviations(task, np.eye(4), bumped).max() * 1000 == pytest.approx(5.0, abs=0.6)

@@ -6,6 +6,7 @@ e2e.task3_points, e2e.task4_points    robot waypoints of the taught splines (the
 
 from __future__ import annotations
 
+import json
 import tempfile
 from pathlib import Path
 
@@ -30,6 +31,9 @@ def run(keys: str = "abcd") -> list[Metric]:
             print(f"== task ({key}): {task.title}", flush=True)
             outcome = run_task(user, task, truth, cell.start_vision)
             plot(outcome, PLOTS / f"task_{key}.png")
+            (PLOTS / f"task_{key}.json").write_text(json.dumps({
+                "summary": json.loads(summary(outcome)), "executed_base_m": outcome.executed.round(6).tolist(),
+                "taught_base_m": [t.round(6).tolist() for t in outcome.taught_base]}))
             print("  ", summary(outcome), flush=True)
             n = "abcd".index(key) + 1
             metrics.append(Metric(f"e2e.task{n}_max_mm", outcome.max_mm, "mm", "<= 3"))

@@ -167,14 +167,18 @@ def deviations(task: Task, X_base_target: np.ndarray, executed: np.ndarray) -> n
     out = []
     for p in task.points:
         out.append(np.min(np.linalg.norm(executed - to_base(p), axis=1)))
-    for path in task.paths:
-        truth = _densify(to_base(path))
+    truths = [_densify(to_base(path)) for path in task.paths]
+    nearest, on_path = np.full(len(executed), np.inf), np.zeros(len(executed), bool)
+    for truth in truths:
         d_truth, _ = _polyline_distance(truth, executed)
+        out += list(d_truth)
         d_exec, along = _polyline_distance(executed, truth)
         length = np.sum(np.linalg.norm(np.diff(truth, axis=0), axis=1))
         height = np.abs(executed[:, 2] - np.interp(along, np.linspace(0, 1, len(truth)), truth[:, 2]))
         inside = (along > 0.003 / length) & (along < 1 - 0.003 / length) & (height < 0.010)
-        out += list(d_truth) + list(d_exec[inside])
+        closer = d_exec < nearest  # each executed sample is judged against the true path nearest to it
+        nearest[closer], on_path[closer] = d_exec[closer], inside[closer]
+    out += list(nearest[on_path])
     return np.array(out)
 
 

@@ -88,6 +88,11 @@ class RobotBridge:
                     next_state = now + period
             except BackendUnavailable as exc:
                 self._lost(str(exc))
+            except BackendRefused as exc:
+                log.warning("the robot refused: %s", exc)
+            except Exception:  # the worker must outlive a bug in one command: log it, keep the robot watched
+                log.exception("robot bridge worker error")
+                self.stopping.wait(0.1)
         self._disconnect()
 
     def _connect(self) -> None:

@@ -184,7 +184,7 @@ class Controller:
 
     # ---- motions ----------------------------------------------------------------------------------------
 
-    def _start(self, motion) -> None:
+    def _set_motion(self, motion) -> None:
         self.motion = motion
 
     def move_joint(self, q_target, v: float, a: float) -> None:
@@ -194,12 +194,12 @@ class Controller:
         path = JointPath(self.q.copy(), q_target)
         for s in np.linspace(0, path.length, 20):
             self.check_workspace(self.tcp(path.q_at(s))[:3, 3])
-        self._start(PathMotion(path, v, a))
+        self._set_motion(PathMotion(path, v, a))
 
     def move_tool(self, waypoints: list[ToolWaypoint], v: float, a: float, on_segment=None) -> None:
         path = ToolPath.through(self.tcp(), waypoints)
         self._validate_tool_path(path)
-        self._start(PathMotion(path, v, a, on_segment))
+        self._set_motion(PathMotion(path, v, a, on_segment))
 
     def stop_motion(self, deceleration: float = STOP_DECELERATION) -> None:
         if self.motion is not None:
@@ -210,13 +210,6 @@ class Controller:
         log.warning("protective stop: %s", reason)
         self.protective_stop, self.stop_reason, self.stopped_at = True, reason, time.monotonic()
         self._halt()
-
-    def press_emergency_stop(self) -> None:
-        self.emergency_stop, self.stop_reason, self.stopped_at = True, "emergency stop pressed", time.monotonic()
-        self._halt()
-
-    def release_emergency_stop(self) -> None:
-        self.emergency_stop = False
 
     def _halt(self) -> None:
         self.motion, self.qd, self.tcp_speed = None, np.zeros(6), np.zeros(6)
@@ -249,7 +242,7 @@ class Controller:
         self._executing, self._stale_cmd = False, self.in_int[self._reg(0)] if program.is_rtde_control else 0
         if program.is_rtde_control:
             self._write_async_progress(-1)  # the script's reset_async_progress() at start
-        if not program.is_rtde_control:
+        else:
             self._script = list(program.statements)
         log.info("program %s running (%d statements)", program.name, len(program.statements))
 
@@ -369,7 +362,7 @@ class Controller:
             if isinstance(self.motion, SpeedMotion):
                 self.motion.set(self._d(0, 6), self._d(6))
             else:
-                self._start(SpeedMotion(self._d(0, 6), self._d(6)))
+                self._set_motion(SpeedMotion(self._d(0, 6), self._d(6)))
         elif cmd in (SPEED_STOP, SERVO_STOP):
             self.stop_motion(10.0)
         elif cmd in (STOPL, STOPJ):
@@ -413,7 +406,7 @@ class Controller:
         if isinstance(self.motion, ServoMotion):
             self.motion.q_target, self.motion.t = np.asarray(q_target, float), t
         else:
-            self._start(ServoMotion(np.asarray(q_target, float), t))
+            self._set_motion(ServoMotion(np.asarray(q_target, float), t))
 
     def _out_pose(self, values) -> None:
         for i, v in enumerate(values):
