@@ -10,7 +10,7 @@ from services.cli.tasks import TASKS
 from services.playback.e2e import SimulatedCell, run_task
 from services.sim_robot.config import SimRobotSettings
 from services.sim_robot.urscript import parse
-from services.sim_robot.world import X_base_target
+from services.sim_robot.ground_truth import X_base_target
 from services.vision.synthetic import FixturesMissing
 from shared.config import REPO_ROOT
 from shared.program_store import ProgramStore

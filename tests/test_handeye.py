@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 from services.handeye import calibration, planning
 from services.handeye.handlers import to_matrix
 from services.sim_robot.config import SimRobotSettings
-from services.sim_robot.world import X_base_target
+from services.sim_robot.ground_truth import X_base_target
 from shared import topics
 from shared.harness import ServiceProcess
 from shared.messages import HandEyeResult, HandEyeStart, RobotState

@@ -2,7 +2,6 @@
 frame, marker and camera status, previews and a per-user calibration (started by the FSM) out."""
 
 import base64
-import json
 import os
 import subprocess
 import sys

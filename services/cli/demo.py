@@ -17,7 +17,7 @@ from services.cli.robot import RobotClient, handeye_lines, state_text
 from shared import topics
 from shared.bus import Bus, BusError
 from shared.config import ConfigError, load_settings
-from shared.messages import TalkButton, Utterance
+from shared.messages import Outcome, TalkButton, Utterance
 
 SESSION = [
     ("A mode change mid-recording is refused, with the way out", ["begin", "playback mode", "end"]),
@@ -80,10 +80,13 @@ def robot_session(settings: CliSettings, client: IntentClient, pace: float) -> N
         result, error_mm = robot.square(0.05, 0.1, 0.005, lambda r: print(f"  heading for waypoint {r.waypoint}"))
         print(f"  path {result.outcome.value}; back at the start within {error_mm:.3f} mm", flush=True)
         print("\n== Robot calibration: hand-eye with the robot camera, then the target in the base frame", flush=True)
-        for phrase in ("robot calibration", "calibrate"):
+        for phrase in ("home", "robot calibration", "calibrate"):
             time.sleep(pace)
             print(f"> {phrase}")
-            print("\n".join(result_lines(client.say(phrase))))
+            result = client.say(phrase)
+            print("\n".join(result_lines(result)))
+            if result.outcome is Outcome.rejected:
+                return
         h = robot.wait_handeye(300, on_progress=lambda text: print(f"  {text}", flush=True))
         print("\n".join("  " + line for line in handeye_lines(h)), flush=True)
         time.sleep(0.5)
@@ -98,7 +101,7 @@ def contour_task(settings: CliSettings) -> None:
     from services.cli.tasks import TASKS
     from services.playback.e2e import ScriptedUser, plot, run_task
     from services.sim_robot.config import SimRobotSettings
-    from services.sim_robot.world import X_base_target
+    from services.sim_robot.ground_truth import X_base_target
     from shared.config import REPO_ROOT
     from shared.program_store import ProgramStore
 
@@ -108,6 +111,7 @@ def contour_task(settings: CliSettings) -> None:
     out = REPO_ROOT / "build" / "demo"
     out.mkdir(parents=True, exist_ok=True)
     with ScriptedUser(settings.bus, settings.cell) as user:
+        user.say("home")
         try:
             outcome = run_task(user, task, X_base_target(SimRobotSettings().target))
         except RuntimeError as exc:

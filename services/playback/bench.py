@@ -13,7 +13,7 @@ from pathlib import Path
 from services.cli.tasks import TASKS
 from services.playback.e2e import SimulatedCell, plot, run_task, summary
 from services.sim_robot.config import SimRobotSettings
-from services.sim_robot.world import X_base_target
+from services.sim_robot.ground_truth import X_base_target
 from shared.bench import Metric
 from shared.config import REPO_ROOT
 

@@ -18,7 +18,7 @@ from scipy.spatial.transform import Rotation
 from services.handeye.handlers import to_matrix
 from services.robot_bridge.ur_backend import probe
 from services.sim_robot.config import SimRobotSettings
-from services.sim_robot.world import X_base_target
+from services.sim_robot.ground_truth import X_base_target
 from shared import topics
 from shared.bench import Metric
 from shared.bus import Bus

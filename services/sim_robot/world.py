@@ -17,6 +17,7 @@ from scipy.spatial.transform import Rotation
 
 from services.sim_robot import ur10
 from services.sim_robot.config import MarkerBoard, RobotCamera, TargetMarker
+from services.sim_robot.ground_truth import X_base_board, X_base_target
 
 TEXTURE_PX_PER_M = 8000  # the texture is sampled without filtering: fine enough that one texel < 0.2 px
 
@@ -56,21 +57,6 @@ def _quad_obj(path: Path, width: float, height: float) -> None:
         "v 0 0 0", f"v {width} 0 0", f"v {width} {-height} 0", f"v 0 {-height} 0",
         "vt 0 1", "vt 1 1", "vt 1 0", "vt 0 0", "vn 0 0 1",
         "f 1/1/1 4/4/1 3/3/1", "f 1/1/1 3/3/1 2/2/1"]) + "\n")
-
-
-def X_base_board(board: MarkerBoard) -> np.ndarray:
-    """The board lies face up: its frame (z into the table) is the quad's frame turned over about x."""
-    X = np.eye(4)
-    X[:3, :3] = (Rotation.from_rotvec(board.X_base_board_rvec) * Rotation.from_euler("x", np.pi)).as_matrix()
-    X[:3, 3] = board.X_base_board_xyz
-    return X
-
-
-def X_base_target(marker: TargetMarker) -> np.ndarray:
-    X = np.eye(4)
-    X[:3, :3] = Rotation.from_rotvec(marker.X_base_target_rvec).as_matrix()
-    X[:3, 3] = marker.X_base_target_xyz
-    return X
 
 
 def board_image(board: MarkerBoard) -> tuple[np.ndarray, float]:

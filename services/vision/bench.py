@@ -78,7 +78,7 @@ def _e2e_ms(recording: Path, profiles: Path) -> list[float]:
     from shared.bus import Bus
     from shared.config import load_settings
     from shared.harness import LocalBroker, bus_settings
-    from shared.messages import CameraState, CameraStatus
+    from shared.messages import CameraState
 
     latencies: list[float] = []
     ended = threading.Event()

@@ -4,7 +4,6 @@ across it, up) so it holds whichever way the hand points. Profiles persist per u
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from dataclasses import dataclass, field

@@ -5,7 +5,6 @@ never guessed."""
 from __future__ import annotations
 
 import difflib
-import re
 import time
 from dataclasses import dataclass, field
 from enum import StrEnum
