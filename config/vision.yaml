@@ -11,7 +11,7 @@ source:
 filters:
   decimation: 2              # measured: whole-frame filtering 15-25 ms at 848x480, 6-8 ms after 2x decimation
   spatial: false             # measured: smears the finger's depth toward the table by 3-5 mm (make bench-vision)
-  temporal: true
+  temporal: false            # measured (make bench-e2e): smears a moving finger's depth, traced paths 5-7 mm low; off: <= 3 mm
   hole_filling: true
 marker:
   dictionary: DICT_4X4_50

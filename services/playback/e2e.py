@@ -259,8 +259,9 @@ class SimulatedCell:
 
     SERVICES = ("fsm", "teaching", "playback", "sim_robot", "robot_bridge", "handeye")
 
-    def __init__(self, root: Path, recordings: Path, echo=print):
+    def __init__(self, root: Path, recordings: Path, echo=print, vision_env: dict[str, str] | None = None):
         self.root, self.recordings, self.echo = Path(root), Path(recordings), echo
+        self.vision_env = vision_env or {}  # e.g. another filter setting to compare
         self.procs: list = []
         self.broker = None
         self.handeye = None
@@ -306,7 +307,8 @@ class SimulatedCell:
         path = recording(task, self.recordings)
         proc = ServiceProcess("vision", self.broker.files, env={
             "NOCODE_SOURCE__PATH": str(path), "NOCODE_SOURCE__REAL_TIME": "true", "NOCODE_SOURCE__LOOP": "false",
-            "NOCODE_CALIBRATION__PROFILES_DIR": str(self.root / "profiles"), "NOCODE_PREVIEW__RATE_HZ": "0"}).start()
+            "NOCODE_CALIBRATION__PROFILES_DIR": str(self.root / "profiles"), "NOCODE_PREVIEW__RATE_HZ": "0",
+            **self.vision_env}).start()
         proc.wait_online(timeout_s=60)
         self.procs.append(proc)
         return proc.stop

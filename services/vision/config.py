@@ -40,7 +40,8 @@ class FilterConfig(BaseModel):
     decimation: int = Field(2, ge=1, le=8, description="1 = full 848x480; 2 halves the work (measured in bench).")
     spatial: bool = Field(False, description="Edge-preserving smoothing; measured here to pull the thin finger's "
                                              "depth toward the table by 3-5 mm, and 4 ms a frame.")
-    temporal: bool = True
+    temporal: bool = Field(False, description="Averages depth over frames; measured (make bench-e2e) to smear a "
+                                              "moving finger's depth: traced paths read 5-7 mm low with it.")
     hole_filling: bool = True
 
 
