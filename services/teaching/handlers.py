@@ -15,6 +15,7 @@ from services.teaching.config import TeachingSettings
 from shared import topics
 from shared.bus import Bus
 from shared.commands import Command, Mode, ServiceEvent
+from shared.config import ConfigError
 from shared.messages import (CalibrationResult, FingertipPose, MarkerStatus, ModeCommand, ModeEvent, ObjectView,
                              TeachingProgress, TrackingState)
 from shared.program import Program, Provenance, TaughtPoint, TaughtSpline
@@ -35,7 +36,6 @@ class TeachingService:
         try:
             self.store = store or ProgramStore(settings.database)
         except ProgramError as exc:
-            from shared.config import ConfigError
             raise ConfigError(str(exc)) from None
         self.lock = threading.Lock()
         self.sub_state = "idle"
