@@ -14,6 +14,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
+from shared.config import ConfigError
 from shared.program import NAME_PATTERN, Program
 
 SCHEMA = """
@@ -179,3 +180,11 @@ class ProgramStore:
             program = program.model_copy(update={"name": check_name(name)})
         self.save(program, note=f"imported from {Path(path).name}")
         return program
+
+
+def open_for_service(path: Path) -> ProgramStore:
+    """A service's store: an unusable database stops the service at start with the reason (exit 2)."""
+    try:
+        return ProgramStore(path)
+    except ProgramError as exc:
+        raise ConfigError(str(exc)) from None

@@ -9,7 +9,7 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from services.handeye import calibration, planning
-from services.handeye.handlers import to_matrix
+from shared.poses import to_matrix
 from services.sim_robot.config import SimRobotSettings
 from services.sim_robot.ground_truth import X_base_target
 from shared import topics

@@ -78,8 +78,8 @@ def test_nocode_prompt_reads_commands_from_stdin(broker, fsm):
     assert done.returncode == 0, done.stderr
     assert "✓ playback mode → playback / ready" in done.stdout
     assert "help in playback / ready:" in done.stdout and "set speed" in done.stdout
-    assert done.stdout.rstrip().endswith("[idle] allowed: help, home, teaching_mode, teleoperation_mode, playback_mode, "
-                                           "robot_calibration_mode")
+    assert done.stdout.rstrip().endswith(
+        "[idle] allowed: help, home, teaching_mode, teleoperation_mode, playback_mode, robot_calibration_mode")
 
 
 def test_nocode_without_broker_is_a_clear_error(broker):

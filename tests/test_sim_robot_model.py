@@ -13,10 +13,11 @@ import pytest
 from services.sim_robot import rtde_wire as w
 from services.sim_robot import ur10
 from services.sim_robot.config import SimRobotSettings
-from services.sim_robot.controller import Controller, Fault, to_matrix
+from services.sim_robot.controller import Controller, Fault
 from services.sim_robot.motion import SpeedProfile, ToolPath, ToolWaypoint
 from services.sim_robot.servers import Ports
 from shared.loopback import free_controller_host
+from shared.poses import to_matrix
 
 
 def test_pybullet_model_matches_the_dh_forward_kinematics():

@@ -7,7 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from services.sim_robot.controller import to_matrix, to_pose
+from shared.poses import to_matrix, to_pose
 from shared.harness import LocalBroker
 from tests.robot_support import clients, hang_guard, start_sim
 

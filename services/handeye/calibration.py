@@ -9,6 +9,8 @@ import cv2
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from shared.poses import matrix
+
 METHODS = {"tsai": cv2.CALIB_HAND_EYE_TSAI, "park": cv2.CALIB_HAND_EYE_PARK, "horaud": cv2.CALIB_HAND_EYE_HORAUD,
            "andreff": cv2.CALIB_HAND_EYE_ANDREFF, "daniilidis": cv2.CALIB_HAND_EYE_DANIILIDIS}
 AGREE_MM = 2.0  # a method this far from the methods' median disagrees (Andreff's translation often does)
@@ -34,12 +36,6 @@ class Calibration:
     views_rejected: list[int]
 
 
-def matrix(R: np.ndarray, t: np.ndarray) -> np.ndarray:
-    X = np.eye(4)
-    X[:3, :3], X[:3, 3] = R, np.ravel(t)
-    return X
-
-
 def board_in_base(X_base_tcp: list[np.ndarray], X_camera_board: list[np.ndarray],
                   X_tcp_camera: np.ndarray) -> list[np.ndarray]:
     """X_base_board seen from each view: constant if the calibration is right."""
@@ -62,7 +58,8 @@ def _solve(X_base_tcp, X_camera_board, method: str) -> MethodResult:
                                 method=METHODS[method])
     X = matrix(R, t)
     _, dt, dr = average(board_in_base(X_base_tcp, X_camera_board, X))
-    return MethodResult(method, X, float(np.sqrt(np.mean(dt ** 2)) * 1000), float(np.degrees(np.sqrt(np.mean(dr ** 2)))))
+    rms_mm, rms_deg = np.sqrt(np.mean(dt ** 2)) * 1000, np.degrees(np.sqrt(np.mean(dr ** 2)))
+    return MethodResult(method, X, float(rms_mm), float(rms_deg))
 
 
 def _with_agreement(results: list[MethodResult]) -> list[MethodResult]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from services.handeye.calibration import matrix
+from shared.poses import matrix
 
 MIN_CORNERS = 8
 

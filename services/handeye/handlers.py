@@ -13,7 +13,6 @@ from datetime import datetime, timezone
 
 import numpy as np
 import yaml
-from scipy.spatial.transform import Rotation
 
 from services.handeye import calibration, planning
 from services.handeye.cameras import CameraUnavailable, RealSenseStillCamera, SimStillCamera
@@ -21,19 +20,12 @@ from services.handeye.config import HandEyeSettings
 from services.handeye.detect import BoardDetector, MarkerDetector
 from shared import topics
 from shared.bus import Bus
+from shared.poses import to_matrix, to_pose
 from shared.commands import Command, Mode, ServiceEvent
 from shared.messages import (HandEyeMethod, HandEyeResult, HandEyeStart, ModeCommand, ModeEvent, RobotCommand,
                              RobotOutcome, RobotResult, RobotState, SafetyState)
 
 log = logging.getLogger(__name__)
-
-
-def to_matrix(pose) -> np.ndarray:
-    return calibration.matrix(Rotation.from_rotvec(pose[3:6]).as_matrix(), pose[:3])
-
-
-def to_pose(X: np.ndarray) -> tuple[float, ...]:
-    return (*map(float, X[:3, 3]), *map(float, Rotation.from_matrix(X[:3, :3]).as_rotvec()))
 
 
 class Aborted(Exception):

@@ -11,6 +11,7 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from services.playback.config import ToolPolicy
+from shared.poses import to_matrix
 from shared.program import Program
 
 
@@ -29,10 +30,7 @@ def load_X_base_target(path: Path) -> np.ndarray:
     try:
         doc = yaml.safe_load(Path(path).read_text())
         frame = doc["X_base_target"]
-        X = np.eye(4)
-        X[:3, :3] = Rotation.from_rotvec(frame["rvec"]).as_matrix()
-        X[:3, 3] = frame["xyz"]
-        return X
+        return to_matrix([*frame["xyz"], *frame["rvec"]])
     except FileNotFoundError:
         raise ConversionError(f"no robot calibration ({path}): run the robot calibration first") from None
     except (KeyError, TypeError, ValueError, yaml.YAMLError):

@@ -24,7 +24,7 @@ from shared.messages import (CameraState, CameraStatus, FingertipPose, Outcome, 
                              TeachingProgress)
 
 @dataclass
-class Outcome_:
+class TaskOutcome:
     task: str
     program: str
     max_mm: float
@@ -188,7 +188,7 @@ def taught_in_base(progress: TeachingProgress | None, X_base_target: np.ndarray)
     return [(X_base_target[:3, :3] @ np.array(o.points).T).T + X_base_target[:3, 3] for o in progress.objects]
 
 
-def run_task(user: ScriptedUser, task: Task, X_base_target_true: np.ndarray, start_vision=None) -> Outcome_:
+def run_task(user: ScriptedUser, task: Task, X_base_target_true: np.ndarray, start_vision=None) -> TaskOutcome:
     """start_vision(task) starts the teaching camera on the task's recording and returns a stopper; None:
     the camera already loops the task's recording (make demo)."""
     log: list[str] = []
@@ -213,11 +213,11 @@ def run_task(user: ScriptedUser, task: Task, X_base_target_true: np.ndarray, sta
     splines = sum(len(o.points) for o in progress.objects if o.kind == "spline") if progress else 0
     truth = [(X_base_target_true[:3, :3] @ np.atleast_2d(p).T).T + X_base_target_true[:3, 3]
              for p in task.points + task.paths]
-    return Outcome_(task.key, progress.program if progress else "", float(d.max() * 1000), float(d.mean() * 1000),
+    return TaskOutcome(task.key, progress.program if progress else "", float(d.max() * 1000), float(d.mean() * 1000),
                     splines, executed, taught_in_base(progress, X_base_target_true), truth, log)
 
 
-def plot(outcome: Outcome_, path: Path) -> Path:
+def plot(outcome: TaskOutcome, path: Path) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -247,7 +247,7 @@ def plot(outcome: Outcome_, path: Path) -> Path:
     return path
 
 
-def summary(outcome: Outcome_) -> str:
+def summary(outcome: TaskOutcome) -> str:
     return json.dumps({"task": outcome.task, "program": outcome.program, "max_mm": round(outcome.max_mm, 3),
                        "mean_mm": round(outcome.mean_mm, 3), "spline_waypoints": outcome.spline_waypoints})
 

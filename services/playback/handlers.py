@@ -17,22 +17,18 @@ from services.playback.convert import ConversionError, RobotWaypoint, load_X_bas
 from shared import topics
 from shared.bus import Bus
 from shared.commands import Command, Mode, ServiceEvent
-from shared.config import ConfigError
 from shared.messages import (ModeCommand, ModeEvent, PlaybackParametersSet, PlaybackProgress, RobotCommand,
                              RobotOutcome, RobotResult)
 from shared.program import PlaybackParameters, Program
-from shared.program_store import ProgramError, ProgramStore
+from shared.program_store import ProgramError, open_for_service
 
 log = logging.getLogger(__name__)
 
 
 class PlaybackService:
-    def __init__(self, settings: PlaybackSettings, bus: Bus, store: ProgramStore | None = None):
+    def __init__(self, settings: PlaybackSettings, bus: Bus):
         self.settings, self.bus = settings, bus
-        try:
-            self.store = store or ProgramStore(settings.database)
-        except ProgramError as exc:
-            raise ConfigError(str(exc)) from None
+        self.store = open_for_service(settings.database)
         self.lock = threading.Lock()
         self.sub_state = "idle"
         self.program: Program | None = None
@@ -181,8 +177,9 @@ class PlaybackService:
             self.program = self.program.model_copy(update={"parameters": self.params})
             self.version = self.store.save(self.program, note="parameters")
         self.waypoints = []
-        self._publish(command, True, f"speed {self.params.speed_mps:.3f} m/s, acceleration "
-                                     f"{self.params.acceleration_mps2:.2f} m/s², blend {self.params.blend_m * 1000:g} mm")
+        p = self.params
+        self._publish(command, True, f"speed {p.speed_mps:.3f} m/s, acceleration {p.acceleration_mps2:.2f} m/s², "
+                                     f"blend {p.blend_m * 1000:g} mm")
 
     def _prepare(self, command: Command) -> bool:
         """Convert and write the robot code; False (and the user told why) when it cannot be done."""

@@ -98,10 +98,9 @@ class UrRtdeSession:
 
         control = self._require()
         if process:
-            path = rtde_control.Path()
+            path, entry = rtde_control.Path(), rtde_control.PathEntry
             for pose, blend in waypoints:
-                path.addEntry(rtde_control.PathEntry(rtde_control.PathEntry.MoveP, rtde_control.PathEntry.PositionTcpPose,
-                                                     [*pose, speed, acceleration, blend]))
+                path.addEntry(entry(entry.MoveP, entry.PositionTcpPose, [*pose, speed, acceleration, blend]))
             self._ok(control.movePath(path, True), "the path")
         else:
             self._ok(control.moveL([[*pose, speed, acceleration, blend] for pose, blend in waypoints], True),

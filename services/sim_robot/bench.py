@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from services.handeye.handlers import to_matrix
+from shared.poses import to_matrix
 from services.robot_bridge.ur_backend import probe
 from services.sim_robot.config import SimRobotSettings
 from services.sim_robot.ground_truth import X_base_target

@@ -19,6 +19,7 @@ from services.sim_robot import ur10
 from services.sim_robot.config import SimRobotSettings
 from services.sim_robot.motion import JointPath, SpeedProfile, ToolPath, ToolWaypoint
 from services.sim_robot.urscript import Program, Statement
+from shared.poses import to_matrix, to_pose
 
 log = logging.getLogger(__name__)
 
@@ -36,18 +37,6 @@ READY, DONE = 1, 2  # output int register 0
 SAFETY_NORMAL, SAFETY_PROTECTIVE, SAFETY_ROBOT_ESTOP = 1, 3, 7
 ROBOT_RUNNING = 7
 STOP_DECELERATION = 4.0  # m/s², rad/s²: a stop the program did not ask for
-
-
-def to_matrix(pose) -> np.ndarray:
-    """UR pose [x, y, z, rx, ry, rz] (rotation vector) → 4x4."""
-    X = np.eye(4)
-    X[:3, :3] = Rotation.from_rotvec(pose[3:6]).as_matrix()
-    X[:3, 3] = pose[:3]
-    return X
-
-
-def to_pose(X: np.ndarray) -> list[float]:
-    return [*map(float, X[:3, 3]), *map(float, Rotation.from_matrix(X[:3, :3]).as_rotvec())]
 
 
 class Fault(Exception):

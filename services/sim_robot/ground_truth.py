@@ -7,18 +7,14 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from services.sim_robot.config import MarkerBoard, TargetMarker
+from shared.poses import matrix, to_matrix
 
 
 def X_base_board(board: MarkerBoard) -> np.ndarray:
     """The board lies face up: its frame (z into the table) is the quad's frame turned over about x."""
-    X = np.eye(4)
-    X[:3, :3] = (Rotation.from_rotvec(board.X_base_board_rvec) * Rotation.from_euler("x", np.pi)).as_matrix()
-    X[:3, 3] = board.X_base_board_xyz
-    return X
+    R = Rotation.from_rotvec(board.X_base_board_rvec) * Rotation.from_euler("x", np.pi)
+    return matrix(R.as_matrix(), board.X_base_board_xyz)
 
 
 def X_base_target(marker: TargetMarker) -> np.ndarray:
-    X = np.eye(4)
-    X[:3, :3] = Rotation.from_rotvec(marker.X_base_target_rvec).as_matrix()
-    X[:3, 3] = marker.X_base_target_xyz
-    return X
+    return to_matrix([*marker.X_base_target_xyz, *marker.X_base_target_rvec])

@@ -11,12 +11,13 @@ import cv2
 
 from services.sim_robot import ur10
 from services.sim_robot.config import SimRobotSettings
-from services.sim_robot.controller import Controller, to_matrix
+from services.sim_robot.controller import Controller
 from services.sim_robot.servers import Ports
 from shared import topics
 from shared.bus import Bus
 from shared.config import ConfigError
 from shared.messages import CameraFrame, CaptureRequest
+from shared.poses import to_matrix
 
 log = logging.getLogger(__name__)
 

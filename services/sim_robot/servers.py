@@ -12,8 +12,9 @@ import time
 from services.sim_robot import rtde_wire as w
 from services.sim_robot import ur10
 from services.sim_robot.controller import (ROBOT_RUNNING, SAFETY_NORMAL, SAFETY_PROTECTIVE, SAFETY_ROBOT_ESTOP,
-                                           Controller, to_pose)
+                                           Controller)
 from services.sim_robot.urscript import ScriptError, parse
+from shared.poses import to_pose
 
 log = logging.getLogger(__name__)
 CB3_MAX_HZ = 125.0
@@ -33,24 +34,29 @@ class _Server(socketserver.ThreadingTCPServer):
 # ---- RTDE ------------------------------------------------------------------------------------------------
 
 
+POSE_OUTPUTS = {"actual_TCP_pose", "target_TCP_pose", "actual_tool_flange_pose"}
+
+
 def read_outputs(ctl: Controller, names: list[str]) -> list:
     """Current values of an output recipe; call with the controller's lock held."""
-    X_flange = ur10.fk(ctl.q)
-    tcp = to_pose(X_flange @ ctl.X_flange_tcp)
     safety = SAFETY_ROBOT_ESTOP if ctl.emergency_stop else SAFETY_PROTECTIVE if ctl.protective_stop else SAFETY_NORMAL
     safety_bits = ((1 if safety == SAFETY_NORMAL else 0) | (ctl.protective_stop << 2)
                    | ((ctl.emergency_stop << 6) | (ctl.emergency_stop << 7)))
     values = {
         "timestamp": ctl.time, "actual_q": list(ctl.q), "target_q": list(ctl.q), "actual_qd": list(ctl.qd),
-        "target_qd": list(ctl.qd), "actual_TCP_pose": tcp, "target_TCP_pose": tcp,
+        "target_qd": list(ctl.qd),
         "actual_TCP_speed": list(ctl.tcp_speed), "target_TCP_speed": list(ctl.tcp_speed),
-        "actual_tool_flange_pose": to_pose(X_flange), "robot_mode": ROBOT_RUNNING, "safety_mode": safety,
+        "robot_mode": ROBOT_RUNNING, "safety_mode": safety,
         "safety_status": safety, "joint_mode": [253] * 6, "robot_status_bits": 1 | (ctl.program_running << 1),
         "safety_status_bits": safety_bits, "runtime_state": 2 if ctl.program_running else 1,
         "speed_scaling": ctl.speed_fraction, "target_speed_fraction": ctl.speed_fraction,
         "actual_digital_output_bits": ctl.digital_out, "actual_main_voltage": 48.0, "actual_robot_voltage": 48.0,
         "joint_temperatures": [32.0] * 6, "actual_execution_time": 0.3,
     }
+    if POSE_OUTPUTS.intersection(names):  # kinematics only for the recipes that read a pose (not ur_rtde's control)
+        X_flange = ur10.fk(ctl.q)
+        values["actual_TCP_pose"] = values["target_TCP_pose"] = to_pose(X_flange @ ctl.X_flange_tcp)
+        values["actual_tool_flange_pose"] = to_pose(X_flange)
     if "elbow_position" in names:
         values["elbow_position"] = list(ur10.fk_frames(ctl.q)[2][:3, 3])
     out = []

@@ -15,11 +15,10 @@ from services.teaching.config import TeachingSettings
 from shared import topics
 from shared.bus import Bus
 from shared.commands import Command, Mode, ServiceEvent
-from shared.config import ConfigError
 from shared.messages import (CalibrationResult, FingertipPose, MarkerStatus, ModeCommand, ModeEvent, ObjectView,
                              TeachingProgress, TrackingState)
 from shared.program import Program, Provenance, TaughtPoint, TaughtSpline
-from shared.program_store import ProgramError, ProgramStore
+from shared.program_store import open_for_service
 
 log = logging.getLogger(__name__)
 
@@ -31,12 +30,9 @@ def view(obj) -> ObjectView:
 
 
 class TeachingService:
-    def __init__(self, settings: TeachingSettings, bus: Bus, store: ProgramStore | None = None):
+    def __init__(self, settings: TeachingSettings, bus: Bus):
         self.settings, self.bus = settings, bus
-        try:
-            self.store = store or ProgramStore(settings.database)
-        except ProgramError as exc:
-            raise ConfigError(str(exc)) from None
+        self.store = open_for_service(settings.database)
         self.lock = threading.Lock()
         self.sub_state = "idle"
         self.program: Program | None = None
