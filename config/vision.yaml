@@ -5,7 +5,7 @@ source:
   path: build/recordings/demo.db3
   real_time: true
   loop: false
-  color_size: [1280, 720]
+  color_size: [848, 480]     # the D415 colour at 848x480: 69° wide, fx ~615 px
   depth_size: [848, 480]
   fps: 30
 filters:
@@ -20,7 +20,9 @@ marker:
   hold_s: 10.0               # keep the averaged marker pose this long while the marker is hidden
 tracking:
   max_predicted_frames: 6    # Kalman bridges dropouts up to 0.2 s at 30 FPS
-  smoothing_window: 5
+  min_cutoff_hz: 0.5         # One Euro: a held point steady...
+  beta: 300.0                #   ...and a moving one without lag (cut-off 30 Hz at 0.1 m/s)
+  d_cutoff_hz: 0.3
 calibration:
   reference_target: [0.0, 0.0, 0.0]   # fingertip held on the marker origin
   duration_s: 1.0

@@ -9,4 +9,4 @@ filters:
   spatial: false
 tracking:
   max_predicted_frames: 3    # losing the hand stops the robot: bridge only the shortest dropouts
-  smoothing_window: 3
+  roi: [0.0, 0.0, 1.0, 1.0]  # the palm is near this camera: the whole image

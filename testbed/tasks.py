@@ -113,10 +113,10 @@ TASKS = {"a": task_a, "b": task_b, "c": task_c, "d": task_d}
 def recording(task: Task, folder: Path) -> Path:
     """The task's recording, generated once per seed (fixture photographs → .db3 with ground truth)."""
     from testbed.vision.make_recording import scene
-    from testbed.vision.recordings import write_synthetic
+    from testbed.vision.recordings import is_current, write_synthetic
 
     path = Path(folder) / f"task_{task.key}_seed{SEED}.db3"
-    if not path.exists():
+    if not is_current(path):
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.stem + ".partial.db3")
         truth = write_synthetic(tmp, scene(HAND, SEED), task.frames)

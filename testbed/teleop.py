@@ -38,10 +38,10 @@ from testbed.vision import scenarios as S
 def make_recording(path: Path, frames, hand: str | None = None, seed: int = 11) -> dict:
     """Render (once) a teleoperation recording of `frames`; returns its ground truth."""
     from testbed.vision.make_recording import DEFAULT_HAND, scene
-    from testbed.vision.recordings import truth_path, write_synthetic
+    from testbed.vision.recordings import is_current, truth_path, write_synthetic
 
     path = Path(path)
-    if not (path.exists() and truth_path(path).exists()):
+    if not is_current(path):
         write_synthetic(path, scene(hand or DEFAULT_HAND, seed), frames, paced=True)  # played in real time
     return json.loads(truth_path(path).read_text())
 

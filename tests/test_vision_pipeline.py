@@ -8,11 +8,13 @@ from services.vision.calibration import Calibrator, FingerProfile
 from services.vision.config import MarkerConfig
 from services.vision.marker import SETTLED_EVERY
 from services.vision.pipeline import FingertipPipeline
+from shared import poses
 from shared.camera.config import FilterConfig, SourceConfig, TrackingConfig
 from shared.camera.hands import MediaPipeHandTracker
 from shared.camera.source import CameraError, RealSenseSource
 from shared.messages import TrackingState
-from tests.vision_support import LONG_DROPOUT, SHORT_DROPOUT, error_mm, fault_scenario, make
+from testbed.vision import scenarios as S
+from tests.vision_support import LONG_DROPOUT, SHORT_DROPOUT, error_mm, fault_scenario, make, unseen_scene
 
 MARKER = MarkerConfig(hold_s=2.0)  # the recording covers the marker for 2.5 s
 
@@ -25,23 +27,7 @@ def recording(tmp_path_factory):
 @pytest.fixture(scope="module")
 def observations(recording):
     """Every frame of the recording through the pipeline, calibrating on the calibration segment."""
-    source = RealSenseSource(SourceConfig(path=recording.path, real_time=False), FilterConfig())
-    source.open()
-    tracker = MediaPipeHandTracker(TrackingConfig().model_path)
-    pipeline = FingertipPipeline(source.intrinsics, tracker, MARKER, TrackingConfig(), FingerProfile(user="t"))
-    calibrator = Calibrator("t", np.zeros(3), 10)
-    out = []
-    for frame in source.frames():
-        obs = pipeline.process(frame)
-        label = recording.frame(frame.number)["label"]
-        if label == "calibrate" and obs.tracking is TrackingState.tracked and obs.p_target_raw is not None:
-            calibrator.add(obs.p_target_raw, obs.direction_target)
-        if label == "approach" and pipeline.profile.samples == 0:
-            pipeline.profile = calibrator.finish()
-        out.append((label, obs))
-    source.close()
-    tracker.close()
-    return out
+    return [(truth["label"], obs) for truth, obs in run_through(recording, "calibrate")]
 
 
 def segment(observations, label):
@@ -64,7 +50,9 @@ def test_points_in_the_marker_frame_match_the_truth_after_calibration(recording,
         truth = recording.truth["frames"][settled[0].frame_number - 1]["p_target"]
         errors = [error_mm(obs.p_target, truth) for obs in settled]
         assert max(errors) < 4.0, f"{label}: {np.round(errors, 1)}"
-        assert np.std([obs.p_target for obs in settled], axis=0).max() < 0.0005, "static jitter above 0.5 mm"
+        # per frame; a take averages the settled frames (the filter trades this jitter for no lag when moving:
+        # see TrackingConfig.beta; make bench-vision reports it against the design's 0.5 mm)
+        assert np.std([obs.p_target for obs in settled], axis=0).max() < 0.0008, "static jitter above 0.8 mm"
 
 
 def test_finger_direction_follows_the_finger(recording, observations):
@@ -103,6 +91,68 @@ def test_covered_marker_leaves_no_target_frame_after_the_hold(observations):
         "the hand is still tracked in the camera frame"
 
 
+def test_the_target_frame_lies_in_the_table_plane_the_depth_measures(recording, observations):
+    """From its four corners alone the marker's plane tilted and sat millimetres off (0.9-5 mm at the targets):
+    the depth on the marker fixes it, so a point on the table is on the table across the work area."""
+    X = recording.truth["X_target_color"]
+    X_camera_target_true = poses.inverse(poses.pose(X["translation"], X["rotvec"]))
+    X_camera_target = next(obs.marker.X_camera_target for lab, obs in observations if lab == "T4")
+    for name, p in S.target_grid(height=0.0).items():
+        seen = poses.apply(poses.inverse(X_camera_target), poses.apply(X_camera_target_true, p))
+        assert abs(seen[2]) < 1.0e-3, f"{name} {1000 * seen[2]:.2f} mm off the table plane"
+        assert np.linalg.norm(seen[:2] - p[:2]) < 1.5e-3, f"{name} {1000 * (seen - p)} mm"
+
+
+def run_through(recording, calibrate_label: str | None = None):
+    """Every frame through a fresh pipeline; the profile from the frames labelled `calibrate_label`."""
+    source = RealSenseSource(SourceConfig(path=recording.path, real_time=False), FilterConfig())
+    source.open()
+    tracker = MediaPipeHandTracker.from_config(TrackingConfig())
+    pipeline = FingertipPipeline(source.intrinsics, tracker, MARKER, TrackingConfig(), FingerProfile(user="t"))
+    calibrator = Calibrator("t", S.CALIBRATION_REFERENCE, 10)
+    seen = []
+    for frame in source.frames():
+        truth = recording.frame(frame.number)
+        obs = pipeline.process(frame)
+        if truth["label"] == calibrate_label and obs.tracking is TrackingState.tracked and obs.p_target_raw is not None:
+            calibrator.add(obs.p_target_raw, obs.direction_target)
+        elif calibrate_label and calibrator.offsets and pipeline.profile.samples == 0:
+            pipeline.profile = calibrator.finish()
+        seen.append((truth, obs))
+    source.close()
+    tracker.close()
+    return seen
+
+
+def test_one_calibration_holds_across_the_table_for_a_hand_and_cell_never_tuned_on(tmp_path):
+    """A hand crop outside the tuning set, in a drawn cell (camera height, tilt, table, light, hand size, left
+    or right), the finger pitched toward the table: after the user's calibration on the marker's near edge,
+    held points at the near and far corners of the work area and in its middle are where the fingertip is.
+    (A single landmark offset measured at the marker lost 3-7 mm toward the far side: issue 14.)"""
+    t = S.target_grid()
+    frames = S.absent(3, "start") + S.calibration(30, 0.0, 0.17)
+    for name, pitch in (("T1", 0.0), ("T5", 0.3), ("T9", 0.15), ("T3", 0.3), ("T7", 0.0)):
+        frames += S.move(t[name] + [0.03, -0.02, 0.0], t[name], 8, "approach", 0.1, pitch)
+        frames += S.hold(t[name], 14, name, 0.1, pitch)
+    seen = run_through(make(tmp_path / "unseen.db3", frames, scene=unseen_scene(2)), "calibrate")
+    for name in ("T1", "T5", "T9", "T3", "T7"):
+        settled = [(truth, obs) for truth, obs in seen if truth["label"] == name][6:]
+        assert all(obs.tracking is TrackingState.tracked for _, obs in settled), name
+        mean = np.mean([obs.p_target for _, obs in settled], axis=0)
+        assert error_mm(mean, settled[0][0]["p_target"]) < 4.0, f"{name}: {1000 * (mean - settled[0][0]['p_target'])}"
+
+
+def test_a_traced_circle_is_followed_without_the_lag_of_an_average(tmp_path):
+    """Every frame of a circle (r 60 mm, 4 s) against the truth at that frame's time: a 5-frame moving
+    average lagged 5 mm RMS here; the One Euro filter follows at the hand's speed."""
+    frames = S.absent(3, "start") + S.calibration(30) + S.circle(S.target_grid()["T5"], 0.06, 120)
+    seen = run_through(make(tmp_path / "circle.db3", frames), "calibrate")
+    circle = [(truth, obs) for truth, obs in seen if truth["label"] == "circle"][6:]
+    errors = [error_mm(obs.p_target, truth["p_target"]) for truth, obs in circle if obs.p_target is not None]
+    assert len(errors) >= 0.95 * len(circle)
+    assert np.sqrt(np.mean(np.square(errors))) < 3.5, f"RMS {np.sqrt(np.mean(np.square(errors))):.1f} mm"
+
+
 def test_missing_and_corrupt_recordings_are_clear_errors(tmp_path):
     with pytest.raises(CameraError, match="does not exist"):
         RealSenseSource(SourceConfig(path=tmp_path / "nope.db3"), FilterConfig()).open()
@@ -121,7 +171,7 @@ def test_a_fingertip_leaving_the_image_is_lost_not_tracked(tmp_path):
     recording = make(tmp_path / "leaving.db3", leaving_frames(S.target_grid()))
     source = RealSenseSource(SourceConfig(path=recording.path, real_time=False), FilterConfig())
     source.open()
-    tracker = MediaPipeHandTracker(TrackingConfig().model_path)
+    tracker = MediaPipeHandTracker.from_config(TrackingConfig())
     pipeline = FingertipPipeline(source.intrinsics, tracker, MARKER, TrackingConfig(), FingerProfile(user="t"))
     seen = [(recording.frame(f.number), pipeline.process(f)) for f in source.frames()]
     source.close()
@@ -134,6 +184,6 @@ def test_a_fingertip_leaving_the_image_is_lost_not_tracked(tmp_path):
     assert all(obs.tracking is TrackingState.lost and obs.p_target is None for obs in out_of_view)
     published = [(truth, obs) for truth, obs in seen if obs.p_target is not None]
     worst = max(error_mm(obs.p_target, truth["p_target"]) for truth, obs in published)
-    # leaving at 0.4 m/s the moving average lags ~30 mm (issue 14's smoothing item); the points a finger out
-    # of the image gave were 137-213 mm off
-    assert worst < 50, f"a published point {worst:.0f} mm from the fingertip"
+    # the points a finger out of the image gave were 137-213 mm off; leaving at 0.4 m/s, a moving average
+    # lagged ~30 mm behind the finger
+    assert worst < 12, f"a published point {worst:.0f} mm from the fingertip"

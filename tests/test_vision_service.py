@@ -42,7 +42,7 @@ def vision_env(tmp_path, recording, **extra):
 @pytest.fixture(scope="module")
 def session_recording(tmp_path_factory):
     t = S.target_grid()
-    frames = S.absent(5, "start") + S.calibration(120) + S.move([0, 0, 0], t["T6"], 20, "approach") \
+    frames = S.absent(5, "start") + S.calibration(120) + S.move(S.CALIBRATION_REFERENCE, t["T6"], 20, "approach") \
         + S.hold(t["T6"], 40, "T6")
     return make(tmp_path_factory.mktemp("vision-service") / "session.db3", frames)
 

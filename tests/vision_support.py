@@ -19,7 +19,7 @@ SHORT_DROPOUT, LONG_DROPOUT = 4, 15  # Kalman limit is 6 frames by default
 
 def fault_scenario() -> list[FrameSpec]:
     t = S.target_grid()
-    return (S.absent(3, "start") + S.calibration(30) + S.move([0, 0, 0], t["T5"], 15, "approach")
+    return (S.absent(3, "start") + S.calibration(30) + S.move(S.CALIBRATION_REFERENCE, t["T5"], 15, "approach")
             + S.hold(t["T5"], 15, "T5") + S.absent(SHORT_DROPOUT, "short dropout") + S.hold(t["T5"], 12, "T5 again")
             + S.absent(LONG_DROPOUT, "long dropout") + S.hold(t["T4"], 12, "T4")
             + [FrameSpec(HandPose(t["T4"]), False, "marker covered") for _ in range(75)])
@@ -37,15 +37,28 @@ class Recording:
         return self.truth["frames"][number - 1]
 
 
-def make(path: Path, frames: list[FrameSpec], hand: str = HAND, seed: int = SEED) -> Recording:
-    from testbed.vision.make_recording import scene
+def make(path: Path, frames: list[FrameSpec], hand: str = HAND, seed: int = SEED, scene=None) -> Recording:
+    """A recording of `frames` with `hand` in the default cell, or in `scene` (testbed.vision.synthetic.Scene)."""
+    from testbed.vision.make_recording import scene as default_scene
     from testbed.vision.recordings import write_synthetic
 
     try:
-        truth_file = write_synthetic(path, scene(hand, seed), frames)
+        truth_file = write_synthetic(path, scene or default_scene(hand, seed), frames)
     except FixturesMissing as exc:
         pytest.skip(f"hand photographs not available: {exc}")
     return Recording(path, json.loads(truth_file.read_text()))
+
+
+def unseen_scene(index: int = 0):
+    """A cell drawn as `make bench-vision` draws them, with a hand crop never used for tuning."""
+    from testbed.vision.synthetic import HandCrop
+    from testbed.vision.variety import evaluation_hands, varied_scene
+
+    try:
+        crops = evaluation_hands(HandCrop.load_all())
+    except FixturesMissing as exc:
+        pytest.skip(f"hand photographs not available: {exc}")
+    return varied_scene(crops[index], np.random.default_rng((7041, index)), seed=100 + index)
 
 
 def error_mm(p, truth_p) -> float:

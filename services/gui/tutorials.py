@@ -6,8 +6,8 @@ from shared.commands import Mode
 
 STEPS: dict[Mode, list[tuple[str, str, str]]] = {
     Mode.teaching: [
-        ("back_hand", "Calibrate your finger", "Hold the tip of your index finger on the marker's centre and say "
-         "“calibrate” (or press it). Hold still until the page says calibrated."),
+        ("back_hand", "Calibrate your finger", "Hold the tip of your index finger on the middle of the marker's "
+         "near edge and say “calibrate” (or press it). Hold still until the page says calibrated."),
         ("ads_click", "Take points", "Point at a spot on the workpiece, hold still and say “take point”. The point "
          "appears in the 3D view and the count goes up."),
         ("gesture", "Trace a path", "Put your finger at the start, say “begin”, trace the path at an even pace, "

@@ -161,7 +161,8 @@ class TeachingService(ModeService):
 
     def _calibrate(self, _cmd: ModeCommand) -> None:
         self._ensure_program()
-        self._publish(Command.calibrate, True, "calibrating: hold the fingertip on the marker")
+        self._publish(Command.calibrate, True,
+                      "calibrating: hold the fingertip on the middle of the marker's near edge")
 
     def _take(self, cmd: ModeCommand) -> None:
         """Queued behind a take still averaging (a quick second 'take point' must not drop the first); each

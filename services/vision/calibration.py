@@ -85,7 +85,8 @@ class Calibrator:
     def finish(self) -> FingerProfile:
         if len(self.offsets) < self.min_samples:
             raise CalibrationFailed(f"only {len(self.offsets)} tracked frames with the fingertip on the reference "
-                                    f"(need {self.min_samples}): hold the fingertip on the marker origin")
+                                    f"(need {self.min_samples}): hold the fingertip on the reference "
+                                    "(by default the middle of the marker's edge nearest you)")
         offsets = np.array(self.offsets)
         mean = np.median(offsets, axis=0)  # robust to the first frames, while the smoothing settles
         residual = float(np.sqrt(np.mean(np.sum((offsets - mean) ** 2, axis=1))) * 1000)

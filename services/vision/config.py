@@ -27,10 +27,25 @@ class MarkerConfig(BaseModel):
         return v
 
 
+class FingerModel(BaseModel):
+    """The fingertip as services/vision/apex.py models it."""
+
+    model_config = ConfigDict(extra="forbid")
+    radius_m: float = Field(0.008, gt=0, le=0.02, description=(
+        "Half the finger's thickness: the apex lies this far below the top the depth camera sees "
+        "(the calibration corrects what differs for a user)."))
+    beyond_tip: float = Field(0.4, ge=0, le=2, description=(
+        "Without a colour edge: the apex this many landmark 7-8 lengths beyond landmark 8."))
+    min_contrast: float = Field(20.0, ge=0, le=255, description=(
+        "Colour difference (RGB levels) between finger and background below which no edge is looked for."))
+
+
 class CalibrationConfig(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    reference_target: tuple[float, float, float] = Field(
-        (0.0, 0.0, 0.0), description="Where the fingertip is held while calibrating, in the marker frame (m).")
+    reference_target: tuple[float, float, float] = Field((0.0, -0.05, 0.0), description=(
+        "Where the fingertip is held while calibrating, in the marker frame (m). Default: the middle of the "
+        "marker's edge nearest the user (a 10 cm marker): the hand then covers neither the marker nor the "
+        "edge the fingertip is found against."))
     duration_s: float = Field(1.0, gt=0, le=30)
     min_samples: int = Field(10, ge=1)
     max_distance_m: float = Field(0.03, gt=0, description="Samples farther from the reference are not the "
@@ -47,5 +62,6 @@ class VisionSettings(ServiceSettings):
     filters: FilterConfig = Field(default_factory=FilterConfig)
     marker: MarkerConfig = Field(default_factory=MarkerConfig)
     tracking: TrackingConfig = Field(default_factory=TrackingConfig)
+    finger: FingerModel = Field(default_factory=FingerModel)
     calibration: CalibrationConfig = Field(default_factory=CalibrationConfig)
     preview: PreviewConfig = Field(default_factory=PreviewConfig)

@@ -44,9 +44,7 @@ class VisionService:
         self.bus = bus
         self.store = ProfileStore(settings.calibration.profiles_dir)
         self.profile = self.store.load(settings.calibration.user)
-        self.make_tracker = make_tracker or (lambda: MediaPipeHandTracker(
-            settings.tracking.model_path, settings.tracking.min_detection_confidence,
-            settings.tracking.min_tracking_confidence))
+        self.make_tracker = make_tracker or (lambda: MediaPipeHandTracker.from_config(settings.tracking))
         self.loop = CameraLoop(make_source or (lambda: RealSenseSource(settings.source, settings.filters)),
                                settings.source.retry_s, self._report_camera, self._on_frame, self._on_open)
         self.pipeline: FingertipPipeline | None = None
@@ -121,7 +119,7 @@ class VisionService:
         # a fresh pipeline: nothing predicted from before a fault is passed off as fresh
         self.camera_id = getattr(source, "serial", "") or source.description
         self.pipeline = FingertipPipeline(source.intrinsics, self._tracker, self.settings.marker,
-                                          self.settings.tracking, self.profile)
+                                          self.settings.tracking, self.profile, self.settings.finger)
         p = self.settings.preview
         self.preview = PreviewRenderer(source.intrinsics, p.width, p.jpeg_quality, self.settings.marker.size_m)
 

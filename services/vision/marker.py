@@ -1,5 +1,11 @@
-"""The target frame: an ArUco marker's pose in the camera (solvePnP, IPPE_SQUARE), averaged while the
-camera is static, held for a short while when the marker is hidden (e.g. by the hand), then dropped."""
+"""The target frame: an ArUco marker's pose in the camera (solvePnP, IPPE_SQUARE) with its plane taken from the
+depth image, averaged while the camera is static, held for a short while when the marker is hidden (e.g. by
+the hand), then dropped.
+
+From the four corners alone, a 10 cm marker 70 cm away tilts by tenths of a degree and sits millimetres off
+in depth (measured: 0.9-5 mm at the targets, 1.5-3 mm more at one side of the work area than at the other);
+the thousands of depth pixels on the marker give its plane to a fraction of that, and in the same depth the
+fingertip is measured in."""
 
 from __future__ import annotations
 
@@ -11,12 +17,15 @@ import numpy as np
 
 from services.vision.config import MarkerConfig
 from shared import poses
-from shared.camera.geometry import Intrinsics
+from shared.camera.geometry import Intrinsics, rotation_between
+from shared.camera.source import Frame
 
 MOVED_M = 0.005  # a view this far from the average is an outlier, or the camera (or marker) moved
 MOVED_RAD = np.deg2rad(1.0)
 MOVED_VIEWS = 10  # this many consistent views away from the average: the camera did move
 MAX_REPROJECTION_PX = 2.0  # worse views (e.g. a corner half hidden by the hand) are not used
+PLANE_INLIER_M = 0.003  # depth pixels this far off the marker's plane (a hand over it) are left out
+MIN_PLANE_PIXELS = 200
 SETTLED_EVERY = 10  # once the average is full, the static camera is re-checked every this many frames
 
 
@@ -53,7 +62,8 @@ class MarkerEstimator:
     def settled(self) -> bool:
         return len(self.views) >= self.cfg.average_views
 
-    def update(self, rgb: np.ndarray, stamp_s: float) -> MarkerObservation:
+    def update(self, frame: Frame) -> MarkerObservation:
+        rgb, stamp_s = frame.color, frame.stamp_s
         self._frame += 1
         if self.settled and self._frame % SETTLED_EVERY and self.last_seen_s is not None \
                 and stamp_s - self.last_seen_s < 1.0:
@@ -65,10 +75,46 @@ class MarkerEstimator:
             if ok:
                 projected, _ = cv2.projectPoints(self.object_points, rvec, tvec, self.K, None)
                 error = float(np.sqrt(np.mean(np.sum((projected.reshape(4, 2) - corners) ** 2, axis=1))))
-                if error <= MAX_REPROJECTION_PX and self._add_view(poses.from_rvec_tvec(rvec, tvec)):
+                X_camera_target = self._on_depth_plane(poses.from_rvec_tvec(rvec, tvec), corners, frame)
+                if error <= MAX_REPROJECTION_PX and X_camera_target is not None and self._add_view(X_camera_target):
                     self.last_seen_s = stamp_s
         self._last_error = error
         return MarkerObservation(corners is not None, self.target_pose(stamp_s), error, len(self.views))
+
+    def _on_depth_plane(self, X_camera_target: np.ndarray, corners: np.ndarray, frame: Frame) -> np.ndarray | None:
+        """The PnP pose turned and moved onto the plane the depth image measures inside the marker: its z axis
+        the plane's normal, its origin where the ray through the marker's centre meets the plane. None when
+        the marker's depth cannot be read (too few pixels left)."""
+        center = corners.mean(axis=0)
+        inner = np.rint(center + 0.85 * (corners - center)).astype(np.int32)  # clear of the edge's depth dropouts
+        x0, y0 = np.maximum(inner.min(axis=0), 0)
+        x1, y1 = np.minimum(inner.max(axis=0) + 1, self.size)
+        if x1 - x0 < 4 or y1 - y0 < 4:
+            return None
+        mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        cv2.fillConvexPoly(mask, inner - [x0, y0], 1)
+        depth = frame.depth[y0:y1, x0:x1]
+        v, u = np.nonzero(mask & (depth > 0))
+        z = depth[v, u] * frame.depth_scale
+        K = self.K
+        points = np.column_stack([(u + x0 - K[0, 2]) / K[0, 0] * z, (v + y0 - K[1, 2]) / K[1, 1] * z, z])
+        for _ in range(3):
+            if len(points) < MIN_PLANE_PIXELS:
+                return None
+            centroid = points.mean(axis=0)
+            normal = np.linalg.svd(points - centroid, full_matrices=False)[2][2]
+            off = np.abs((points - centroid) @ normal)
+            if np.all(off <= PLANE_INLIER_M):
+                break
+            points = points[off <= PLANE_INLIER_M]
+        R = X_camera_target[:3, :3]
+        if normal @ R[:, 2] < 0:
+            normal = -normal  # the marker's z: out of the table, toward the camera
+        ray = X_camera_target[:3, 3] / np.linalg.norm(X_camera_target[:3, 3])
+        X = np.eye(4)
+        X[:3, :3] = rotation_between(R[:, 2], normal).as_matrix() @ R
+        X[:3, 3] = ray * float(normal @ centroid) / float(normal @ ray)
+        return X
 
     def target_pose(self, stamp_s: float) -> np.ndarray | None:
         if self.last_seen_s is None or stamp_s - self.last_seen_s > self.cfg.hold_s:

@@ -1,5 +1,5 @@
-"""Per frame: hand landmarks → fingertip pixel → robust depth → camera frame → Kalman + moving average →
-marker (target) frame → per-user finger offset."""
+"""Per frame: hand landmarks → the fingertip's apex (services/vision/apex.py) in the camera frame → One Euro
+smoothing (Kalman through dropouts) → marker (target) frame → per-user finger offset."""
 
 from __future__ import annotations
 
@@ -8,15 +8,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from services.vision.apex import locate_apex
 from services.vision.calibration import FingerProfile
-from services.vision.config import MarkerConfig
+from services.vision.config import FingerModel, MarkerConfig
 from services.vision.marker import MarkerEstimator, MarkerObservation
 from shared import poses
 from shared.camera.config import TrackingConfig
-from shared.camera.depth import surface_depth
 from shared.camera.filters import FingertipFilter
 from shared.camera.geometry import Intrinsics, rotation_between
-from shared.camera.hands import INDEX_DIP, INDEX_TIP, HandLandmarks, HandTracker
+from shared.camera.hands import INDEX_DIP, INDEX_PIP, INDEX_TIP, HandLandmarks, HandTracker
 from shared.camera.source import Frame
 from shared.messages import TrackingState
 
@@ -41,23 +41,24 @@ class FingertipObservation:
 
 class FingertipPipeline:
     def __init__(self, intrinsics: Intrinsics, tracker: HandTracker, marker: MarkerConfig,
-                 tracking: TrackingConfig, profile: FingerProfile):
+                 tracking: TrackingConfig, profile: FingerProfile, finger: FingerModel | None = None):
         self.intrinsics = intrinsics
+        self.finger = finger or FingerModel()
         self.tracker = tracker
         self.marker = MarkerEstimator(marker, intrinsics)
-        self.filter = FingertipFilter(tracking.max_predicted_frames, tracking.smoothing_window)
+        self.filter = FingertipFilter.from_config(tracking)
         self.tracking = tracking
         self.profile = profile
         self._direction_camera: np.ndarray | None = None
 
     def process(self, frame: Frame) -> FingertipObservation:
-        timings = {"filters": frame.filter_s * 1000}
-        t = time.perf_counter()
-        marker = self.marker.update(frame.color, frame.stamp_s)
-        timings["marker"] = (time.perf_counter() - t) * 1000
+        timings = {}
         t = time.perf_counter()
         hand = self.tracker.detect(frame.color, int(frame.stamp_s * 1000))
         timings["landmarks"] = (time.perf_counter() - t) * 1000
+        t = time.perf_counter()
+        marker = self.marker.update(frame)  # after the hand: it reads the depth, done meanwhile in its thread
+        timings["marker"] = (time.perf_counter() - t) * 1000
         t = time.perf_counter()
         if hand is not None and not self._in_view(hand, frame.color.shape):
             # nothing to measure, and nothing to predict from: the finger is leaving or MediaPipe is unsure
@@ -79,28 +80,24 @@ class FingertipPipeline:
                 obs.rvec_target = rotation_between(Z_AXIS, obs.direction_target).as_rotvec()
             obs.p_target = self.profile.apply(obs.p_target_raw, obs.direction_target)
         timings["geometry"] = (time.perf_counter() - t) * 1000
+        timings["filters"] = frame.wait_depth() * 1000  # ran beside the hand tracker
         obs.timings_ms = timings
         return obs
 
     def _in_view(self, hand: HandLandmarks, shape: tuple[int, ...]) -> bool:
-        """The fingertip and its joint inside the image, clear of its edge, on a hand MediaPipe is sure of."""
-        height, width = shape[:2]
+        """The fingertip and its joint inside the region the tracker saw, clear of its edge, on a hand
+        MediaPipe is sure of."""
+        x0, y0, x1, y1 = hand.view or (0, 0, shape[1], shape[0])
         margin = self.tracking.border_px
         pixels = hand.pixels[[INDEX_DIP, INDEX_TIP]]
-        inside = np.all((pixels >= margin) & (pixels <= [width - 1 - margin, height - 1 - margin]))
+        inside = np.all((pixels >= [x0 + margin, y0 + margin]) & (pixels <= [x1 - 1 - margin, y1 - 1 - margin]))
         return bool(inside) and hand.score >= self.tracking.min_hand_score
 
     def _measure(self, frame: Frame, hand: HandLandmarks) -> np.ndarray | None:
-        tip, dip = hand.pixels[INDEX_TIP], hand.pixels[INDEX_DIP]
-        length = float(np.linalg.norm(dip - tip))
-        # sample a little behind the apex: the apex pixel itself often sits on the silhouette edge
-        z = surface_depth(frame, tip + 0.35 * (dip - tip), max(3.0, 0.3 * length))
-        if z is None:
+        f = self.finger
+        apex = locate_apex(frame, self.intrinsics, hand.pixels[INDEX_TIP], hand.pixels[INDEX_DIP],
+                           hand.pixels[INDEX_PIP], f.radius_m, f.beyond_tip, f.min_contrast)
+        if apex is None:
             return None
-        p_tip = self.intrinsics.deproject(*tip, z)
-        z_dip = surface_depth(frame, dip, max(3.0, 0.3 * length))
-        if z_dip is not None:
-            direction = p_tip - self.intrinsics.deproject(*dip, z_dip)
-            if np.linalg.norm(direction) > 1e-4:
-                self._direction_camera = direction / np.linalg.norm(direction)
-        return p_tip
+        self._direction_camera = apex.direction_camera
+        return apex.p_camera

@@ -32,9 +32,8 @@ class VisionTeleopService:
         bus.subscribe(topics.TELEOP_STATUS, self._on_teleop, publisher="teleop")
 
     def start(self) -> None:
-        t = self.settings.tracking
         try:
-            self.tracker = MediaPipeHandTracker(t.model_path, t.min_detection_confidence, t.min_tracking_confidence)
+            self.tracker = MediaPipeHandTracker.from_config(self.settings.tracking)
         except TrackerError as exc:
             raise ConfigError(str(exc)) from None
         self.loop.start()

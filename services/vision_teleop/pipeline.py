@@ -19,7 +19,7 @@ class PalmPipeline:
     def __init__(self, intrinsics: Intrinsics, tracker: HandTracker, tracking: TrackingConfig):
         self.intrinsics = intrinsics
         self.tracker = tracker
-        self.filter = FingertipFilter(tracking.max_predicted_frames, tracking.smoothing_window)
+        self.filter = FingertipFilter.from_config(tracking)
 
     def process(self, frame: Frame) -> tuple[TrackingState, np.ndarray | None, HandLandmarks | None]:
         hand = self.tracker.detect(frame.color, int(frame.stamp_s * 1000))

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from shared.config import REPO_ROOT, RepoPath
 
@@ -22,7 +22,7 @@ class SourceConfig(BaseModel):
     path: RepoPath | None = Field(None, description="Recording: a .db3 or .bag file.")
     real_time: bool = Field(True, description="Recording: play at the recorded pace (False: as fast as we go).")
     loop: bool = Field(False, description="Recording: start again at the end instead of ending the stream.")
-    color_size: tuple[int, int] = (1280, 720)
+    color_size: tuple[int, int] = (848, 480)
     depth_size: tuple[int, int] = (848, 480)
     fps: int = Field(30, ge=6, le=90)
     timeout_s: float = Field(2.0, gt=0, description="No frame for this long: the stream has stalled.")
@@ -53,11 +53,28 @@ class TrackingConfig(BaseModel):
     min_detection_confidence: float = Field(0.5, ge=0, le=1)
     min_tracking_confidence: float = Field(0.5, ge=0, le=1)
     max_predicted_frames: int = Field(6, ge=0, le=60, description="Kalman bridges dropouts up to this long.")
-    smoothing_window: int = Field(5, ge=1, le=60, description="Moving average over this many frames.")
+    min_cutoff_hz: float = Field(0.5, gt=0, le=30, description="One Euro: the cut-off of a point held still.")
+    beta: float = Field(300.0, ge=0, le=10000, description=(
+        "One Euro: the cut-off's rise per m/s (300: 30 Hz at 0.1 m/s, where a 5-frame average lagged 5 mm). "
+        "Chosen on a tuning hand between a steady held point and a moving one that does not lag (the teaching "
+        "service averages held points and smooths paths afterwards): per-frame jitter 0.65 mm, a traced "
+        "circle 1.9 mm RMS per frame; 100 and 0.3 Hz below gave 0.46 mm and 3.0 mm."))
+    d_cutoff_hz: float = Field(0.3, gt=0, le=30, description="One Euro: the cut-off of the speed estimate.")
     border_px: float = Field(12.0, ge=0, le=200, description=(
         "A fingertip or its joint (landmarks 8, 7) this close to the image edge, or beyond it, is lost: "
         "MediaPipe goes on placing landmarks of a finger that left the image, confidently and wrongly."))
     min_hand_score: float = Field(0.6, ge=0, le=1, description="A hand MediaPipe scores lower is lost.")
+    roi: tuple[float, float, float, float] | None = Field(None, description=(
+        "The part of the colour image the hand tracker looks at, as fractions (x0, y0, x1, y1); unset: the "
+        "centred square. Its palm detector works on the region shrunk to 192x192 px, so a smaller region "
+        "finds smaller (farther) hands; aim the camera so the work area is inside it."))
+
+    @field_validator("roi")
+    @classmethod
+    def _roi_inside_image(cls, v):
+        if v is not None and not (0 <= v[0] < v[2] <= 1 and 0 <= v[1] < v[3] <= 1):
+            raise ValueError("roi is (x0, y0, x1, y1) with 0 <= x0 < x1 <= 1 and 0 <= y0 < y1 <= 1")
+        return v
 
 
 class PreviewConfig(BaseModel):

@@ -1,11 +1,16 @@
 """Camera sources. One code path for a live RealSense and a recording: rs.pipeline, post-processing,
-alignment of depth to colour. Intrinsics, depth scale and extrinsics always come from the device/file."""
+alignment of depth to colour. Intrinsics, depth scale and extrinsics always come from the device/file.
+
+A frame's colour is handed on at once; its depth is post-processed and aligned in a worker thread meanwhile,
+so the hand tracker (which leaves Python's lock while it works) and the depth run side by side on two cores
+and `Frame.depth` waits only for what is left."""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
 from datetime import timedelta
 from typing import Protocol
 
@@ -30,9 +35,21 @@ class Frame:
     stamp_s: float  # camera timestamp
     received_s: float  # time.perf_counter() when the frameset arrived, for latency
     color: np.ndarray  # RGB, H x W x 3
-    depth: np.ndarray  # uint16, aligned to colour, 0 = no data
     depth_scale: float  # metres per depth unit
+    pending_depth: Future | np.ndarray = field(repr=False)  # see `depth`
     filter_s: float = 0.0  # post-processing + alignment time
+
+    @property
+    def depth(self) -> np.ndarray:
+        """uint16, aligned to colour, 0 = no data; waits for the worker if it is not done yet."""
+        self.wait_depth()
+        return self.pending_depth
+
+    def wait_depth(self) -> float:
+        """Waits for the depth; returns how long its post-processing and alignment took (s)."""
+        if isinstance(self.pending_depth, Future):
+            self.pending_depth, self.filter_s = self.pending_depth.result()
+        return self.filter_s
 
 
 class CameraSource(Protocol):
@@ -132,6 +149,7 @@ class RealSenseSource:
         self.playback = device.as_playback() if self.cfg.kind is SourceKind.recording else None
         self.post = DepthPostProcessing(self.filters)
         self.align = rs.align(rs.stream.color)
+        self._worker = ThreadPoolExecutor(1, thread_name_prefix="depth")
 
     def frames(self) -> Iterator[Frame]:
         if self.pipeline is None:
@@ -147,18 +165,26 @@ class RealSenseSource:
                     return  # end of the recording
                 raise CameraStalled(f"{self.description}: no frame for {self.cfg.timeout_s:g} s")
             received = time.perf_counter()
-            yield self._frame(frameset, received)
+            frame = self._frame(frameset, received)
+            yield frame
+            frame.wait_depth()  # this frame's depth done before the next: never more than one in the worker
 
     def _frame(self, frameset: rs.composite_frame, received: float) -> Frame:
+        frameset.keep()  # processed in the worker thread: held past the pipeline's own frame
         color = frameset.get_color_frame()
+        return Frame(number=color.get_frame_number(), stamp_s=color.get_timestamp() / 1000.0, received_s=received,
+                     color=np.asanyarray(color.get_data()), depth_scale=self.depth_scale,
+                     pending_depth=self._worker.submit(self._aligned_depth, frameset))
+
+    def _aligned_depth(self, frameset: rs.composite_frame) -> tuple[np.ndarray, float]:
         t0 = time.perf_counter()
         aligned = self.align.process(self.post.process(frameset)).get_depth_frame()
-        filter_s = time.perf_counter() - t0
-        return Frame(number=color.get_frame_number(), stamp_s=color.get_timestamp() / 1000.0, received_s=received,
-                     color=np.asanyarray(color.get_data()), depth=np.asanyarray(aligned.get_data()),
-                     depth_scale=self.depth_scale, filter_s=filter_s)
+        return np.asanyarray(aligned.get_data()), time.perf_counter() - t0
 
     def close(self) -> None:
+        if getattr(self, "_worker", None) is not None:
+            self._worker.shutdown(wait=True)
+            self._worker = None
         if self.pipeline is not None:
             try:
                 self.pipeline.stop()

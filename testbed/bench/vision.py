@@ -1,16 +1,21 @@
-"""Vision benchmark (make bench-vision): per-stage time and end-to-end latency on one core, and accuracy
-against the ground truth of synthetic recordings, in the design's terms (its Tables 1 and 2).
+"""Vision benchmark (make bench-vision): per-stage time and end-to-end latency on this 2-core machine, and
+accuracy against the ground truth of synthetic recordings, in the design's terms (its Tables 1 and 2).
 
 - pointing: nine targets T1..T9, each pointed at 10 times (hand brought in from a random nearby spot,
   held still); a "take" is the mean of the settled frames, as the teaching service averages a point.
 - static precision: sigma x, y, z of the settled frames of each pointing.
-- circle and line: deviation of every tracked frame from the true path.
+- circle and line: deviation of every tracked frame from the true path, and of every frame from the truth
+  at that frame's time (lag counts).
+
+The `vision.*` figures without a prefix are from the default scene and a hand crop the pipeline was tuned
+on; the `vision.unseen_*` figures are from the crops never used for tuning, each in a cell drawn at random
+(camera height and tilt, table, light, hand size, left or right, finger pitch: testbed/vision/variety.py),
+after the calibration a user does (the fingertip held on the middle of the marker's near edge).
 """
 
 from __future__ import annotations
 
 import json
-import os
 import tempfile
 import time
 from pathlib import Path
@@ -28,9 +33,13 @@ from testbed.bench import Metric, percentile
 from testbed.vision import scenarios as S
 from testbed.vision.make_recording import DEFAULT_HAND, scene
 from testbed.vision.recordings import leaving_frames, tip_in_view, write_synthetic
+from testbed.vision.synthetic import HandCrop, Scene
+from testbed.vision.variety import evaluation_hands, varied_scene
 
 POINTINGS = 10
 HOLD, APPROACH, SETTLE = 14, 8, 6
+PERIOD_MS = 1000 / 30
+MAX_PITCH_RAD = 0.35  # a finger pointing down toward the table by up to 20°
 
 
 def _run(path: Path, tracker, profile: FingerProfile, filters: FilterConfig, calibrate: bool = False):
@@ -38,7 +47,7 @@ def _run(path: Path, tracker, profile: FingerProfile, filters: FilterConfig, cal
     source = RealSenseSource(SourceConfig(path=path, real_time=False), filters)
     source.open()
     pipeline = FingertipPipeline(source.intrinsics, tracker, MarkerConfig(), TrackingConfig(), profile)
-    calibrator = Calibrator(profile.user, np.zeros(3), 10)
+    calibrator = Calibrator(profile.user, S.CALIBRATION_REFERENCE, 10)
     rows = []
     for frame in source.frames():
         t0 = time.perf_counter()
@@ -54,14 +63,74 @@ def _run(path: Path, tracker, profile: FingerProfile, filters: FilterConfig, cal
     return rows, (calibrator.finish() if calibrate else profile)
 
 
-def _pointing_frames(rng) -> list:
+def _pointing_frames(rng, takes: list[tuple[str, int]], max_pitch: float = 0.0) -> list:
+    grid = S.target_grid()
     frames = S.absent(3, "start")
-    for name, p in S.target_grid().items():
-        for k in range(POINTINGS):
-            start = p + np.r_[rng.uniform(-0.04, 0.04, 2), 0.0]
-            yaw = rng.uniform(-0.25, 0.25)
-            frames += S.move(start, p, APPROACH, "approach", yaw) + S.hold(p, HOLD, f"{name}#{k}", yaw)
+    for name, k in takes:
+        p = grid[name]
+        start = p + np.r_[rng.uniform(-0.04, 0.04, 2), 0.0]
+        yaw, pitch = rng.uniform(-0.25, 0.25), rng.uniform(0.0, max_pitch)
+        frames += S.move(start, p, APPROACH, "approach", yaw, pitch) + S.hold(p, HOLD, f"{name}#{k}", yaw, pitch)
     return frames
+
+
+def _accuracy(sc: Scene, tracker, rng, tmp: Path, takes: list[tuple[str, int]], filters: FilterConfig,
+              max_pitch: float = 0.0, circle_radius: float = 0.05) -> dict:
+    """Calibrate as a user does, point at the given takes, trace a circle: errors against the truth."""
+    tag = sc.hand.name
+    write_synthetic(tmp / f"{tag}_cal.db3", sc, S.absent(3, "start") + S.calibration(40, 0.0, 0.5 * max_pitch))
+    _, profile = _run(tmp / f"{tag}_cal.db3", tracker, FingerProfile(user="bench"), filters, calibrate=True)
+    write_synthetic(tmp / f"{tag}_points.db3", sc, _pointing_frames(rng, takes, max_pitch))
+    rows, _ = _run(tmp / f"{tag}_points.db3", tracker, profile, filters)
+    out = {"takes": {}, "sigmas": {}, "missed": 0, "timings": [o.timings_ms for _, o, _ in rows], "profile": profile,
+           "vectors": []}
+    for name, k in takes:
+        settled = [(t, o) for t, o, _ in rows if t["label"] == f"{name}#{k}"][SETTLE:]
+        pts = np.array([o.p_target for _, o in settled if o.p_target is not None])
+        if len(pts) < 3:
+            out["missed"] += 1
+            continue
+        truth = np.array(settled[0][0]["p_target"])
+        out["vectors"].append((pts.mean(axis=0) - truth) * 1000)
+        out["takes"].setdefault(name, []).append(np.linalg.norm(out["vectors"][-1]))
+        out["sigmas"].setdefault(name, []).append(pts.std(axis=0) * 1000)
+    frames = S.absent(3, "start") + S.circle(S.target_grid()["T5"], circle_radius, 120, "circle")
+    write_synthetic(tmp / f"{tag}_circle.db3", sc, frames)
+    rows_circle, _ = _run(tmp / f"{tag}_circle.db3", tracker, profile, filters)
+    out["timings"] += [o.timings_ms for _, o, _ in rows_circle]
+    out["circle_rows"], out["circle_frames"] = rows_circle, frames
+    # every frame against the truth at that frame's time: lag counts
+    out["circle_frame_err"] = [np.linalg.norm(np.subtract(o.p_target, t_["p_target"])) * 1000
+                               for t_, o, _ in rows_circle[3 + SETTLE:] if o.p_target is not None]
+    out["circle_lost"] = sum(o.p_target is None for _, o, _ in rows_circle[3 + SETTLE:])
+    return out
+
+
+def _unseen(tracker, filters: FilterConfig, tmp: Path) -> dict:
+    """T1..T9 x POINTINGS takes spread over the crops never used for tuning, each crop in a cell of its own."""
+    crops = evaluation_hands(HandCrop.load_all())
+    names = list(S.target_grid())
+    per_crop: dict[int, list] = {}
+    for i, name in enumerate(names):
+        for k in range(POINTINGS):
+            per_crop.setdefault((i + k) % len(crops), []).append((name, k))
+    merged = {"takes": {}, "sigmas": {}, "missed": 0, "timings": [], "circle_frame_err": [], "circle_lost": 0}
+    for index, crop in enumerate(crops):
+        rng = np.random.default_rng((7041, index))  # each cell its own draw: reproducible one by one
+        sc = varied_scene(crop, rng, seed=100 + index)
+        r = _accuracy(sc, tracker, rng, tmp, per_crop[index], filters, MAX_PITCH_RAD, circle_radius=0.06)
+        errors = [e for v in r["takes"].values() for e in v]
+        print(f"  unseen {sc.hand.name}: {len(errors)} takes, mean {np.mean(errors):.2f} max {np.max(errors):.2f} mm,"
+              f" circle frame rms {np.sqrt(np.mean(np.square(r['circle_frame_err']))):.2f} mm"
+              f" ({r['circle_lost']} lost)" if errors else f"  unseen {sc.hand.name}: no take")
+        for key in ("takes", "sigmas"):
+            for name, values in r[key].items():
+                merged[key].setdefault(name, []).extend(values)
+        for key in ("missed", "circle_lost"):
+            merged[key] += r[key]
+        merged["timings"] += r["timings"]
+        merged["circle_frame_err"] += r["circle_frame_err"]
+    return merged
 
 
 def _path_deviation_mm(points: np.ndarray, path: np.ndarray) -> np.ndarray:
@@ -105,87 +174,86 @@ def _e2e_ms(recording: Path, profiles: Path) -> list[float]:
 
 
 def run() -> list[Metric]:
-    os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})  # the target is per frame on one core
     rng = np.random.default_rng(2024)
     filters = FilterConfig()
-    tracker = MediaPipeHandTracker(TrackingConfig().model_path)
-    metrics: list[Metric] = []
+    tracker = MediaPipeHandTracker.from_config(TrackingConfig())
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         sc = scene(DEFAULT_HAND, seed=31)
-        write_synthetic(tmp / "cal.db3", sc, S.absent(3, "start") + S.calibration(40))
-        _, profile = _run(tmp / "cal.db3", tracker, FingerProfile(user="bench"), filters, calibrate=True)
-
-        write_synthetic(tmp / "points.db3", sc, _pointing_frames(rng))
-        rows, _ = _run(tmp / "points.db3", tracker, profile, filters)
-        takes, sigmas = {}, {}
-        labels = sorted({t["label"] for t, _, _ in rows if "#" in t["label"]})
-        for label in labels:
-            settled = [(t, o) for t, o, _ in rows if t["label"] == label][SETTLE:]
-            pts = np.array([o.p_target for _, o in settled if o.p_target is not None])
-            if len(pts) < 3:
-                continue
-            truth = np.array(settled[0][0]["p_target"])
-            target = label.split("#")[0]
-            takes.setdefault(target, []).append(np.linalg.norm(pts.mean(axis=0) - truth) * 1000)
-            sigmas.setdefault(target, []).append(pts.std(axis=0) * 1000)
-        per_point = {k: (np.mean(v), np.std(v)) for k, v in sorted(takes.items())}
-        for k, (mean, sd) in per_point.items():
-            sig = np.mean(sigmas[k], axis=0)
-            print(f"  {k}: deviation {mean:.2f} ± {sd:.2f} mm over {len(takes[k])} takes; "
+        takes = [(name, k) for name in S.target_grid() for k in range(POINTINGS)]
+        seen = _accuracy(sc, tracker, rng, tmp, takes, filters)
+        for k, v in sorted(seen["takes"].items()):
+            sig = np.mean(seen["sigmas"][k], axis=0)
+            print(f"  {k}: deviation {np.mean(v):.2f} ± {np.std(v):.2f} mm over {len(v)} takes; "
                   f"sigma x {sig[0]:.2f} y {sig[1]:.2f} z {sig[2]:.2f} mm")
-        timings = [o.timings_ms for _, o, _ in rows]
-        missed = 9 * POINTINGS - sum(len(v) for v in takes.values())
-
-        t = S.target_grid()
-        circle_frames = S.absent(3, "start") + S.circle(t["T5"], 0.05, 120, "circle")
-        line_frames = S.absent(3, "start") + S.move(t["T1"], t["T9"], 90, "line")
-        write_synthetic(tmp / "circle.db3", sc, circle_frames)
-        write_synthetic(tmp / "line.db3", sc, line_frames)
+        timings = list(seen["timings"])
         shapes = {}
-        for name, frames in (("circle", circle_frames), ("line", line_frames)):
-            rows_shape, _ = _run(tmp / f"{name}.db3", tracker, profile, filters)
+        t = S.target_grid()
+        line_frames = S.absent(3, "start") + S.move(t["T1"], t["T9"], 90, "line")
+        write_synthetic(tmp / "line.db3", sc, line_frames)
+        for name, rows_shape, frames in (("circle", seen["circle_rows"], seen["circle_frames"]),
+                                         ("line", None, line_frames)):
+            if rows_shape is None:
+                rows_shape, _ = _run(tmp / f"{name}.db3", tracker, seen["profile"], filters)
+                timings += [o.timings_ms for _, o, _ in rows_shape]
             true_path = np.array([f.hand.p_target for f in frames if f.hand is not None])
             dense = np.concatenate([np.linspace(a, b, 20, endpoint=False)
                                     for a, b in zip(true_path[:-1], true_path[1:])])
             pts = np.array([o.p_target for t_, o, _ in rows_shape[3 + SETTLE:] if o.p_target is not None])
             dev = _path_deviation_mm(pts, dense)
             shapes[name] = (float(np.sqrt(np.mean(dev**2))), float(dev.max()), len(pts))
-            timings += [o.timings_ms for _, o, _ in rows_shape]
-            if name == "circle":  # every frame against the truth at that frame's time: lag counts
-                frame_err = [np.linalg.norm(np.subtract(o.p_target, t_["p_target"])) * 1000
-                             for t_, o, _ in rows_shape[3 + SETTLE:] if o.p_target is not None]
-                shapes["circle_frame_rms"] = float(np.sqrt(np.mean(np.square(frame_err))))
         write_synthetic(tmp / "leaving.db3", sc, leaving_frames(t))
-        rows_leaving, _ = _run(tmp / "leaving.db3", tracker, profile, filters)
+        rows_leaving, _ = _run(tmp / "leaving.db3", tracker, seen["profile"], filters)
         meta = json.loads((tmp / "leaving.truth.json").read_text())
         out_of_view_tracked = sum(o.tracking is not TrackingState.lost for t_, o, _ in rows_leaving
                                   if not tip_in_view(meta, t_["p_target"]))
+        unseen = _unseen(tracker, filters, tmp)
+        timings += unseen["timings"]
         tracker.close()
-        e2e = _e2e_ms(tmp / "circle.db3", tmp / "profiles")
+        e2e = _e2e_ms(tmp / f"{sc.hand.name}_circle.db3", tmp / "profiles")
 
     stage = {k: percentile([t[k] for t in timings if k in t], 95) for k in ("filters", "marker", "landmarks",
                                                                               "geometry", "total")}
     print("  per-stage p95 (ms): " + ", ".join(f"{k} {v:.1f}" for k, v in stage.items()))
-    means = np.array([m for m, _ in per_point.values()])
-    sig_max = max(float(np.max(np.mean(v, axis=0))) for v in sigmas.values())
-    metrics += [
-        Metric("vision.frame_p50_ms", percentile([t["total"] for t in timings], 50), "ms"),
+    totals = [t["total"] for t in timings]
+    metrics = [
+        Metric("vision.frame_p50_ms", percentile(totals, 50), "ms"),
         Metric("vision.frame_p95_ms", stage["total"], "ms", "<= 20"),
+        Metric("vision.frames_over_period_fraction", float(np.mean(np.array(totals) > PERIOD_MS)), "", "<= 0"),
         Metric("vision.e2e_p50_ms", percentile(e2e, 50), "ms"),
         Metric("vision.e2e_p95_ms", percentile(e2e, 95), "ms"),
         Metric("vision.stage_filters_p95_ms", stage["filters"], "ms"),
         Metric("vision.stage_marker_p95_ms", stage["marker"], "ms"),
         Metric("vision.stage_landmarks_p95_ms", stage["landmarks"], "ms"),
-        Metric("vision.pointing_mean_mm", float(means.mean()), "mm", "<= 1.5"),
-        Metric("vision.pointing_sigma_mm", float(np.mean([s for _, s in per_point.values()])), "mm"),
-        Metric("vision.pointing_missed", float(missed), "takes"),
-        Metric("vision.static_sigma_max_mm", sig_max, "mm", "<= 0.5"),
+    ]
+    metrics += _pointing_metrics("vision.", seen)
+    metrics += [
         Metric("vision.circle_rms_mm", shapes["circle"][0], "mm"),
         Metric("vision.circle_max_mm", shapes["circle"][1], "mm"),
-        Metric("vision.circle_frame_rms_mm", shapes["circle_frame_rms"], "mm"),
+        Metric("vision.circle_frame_rms_mm", _rms(seen["circle_frame_err"]), "mm"),
         Metric("vision.out_of_view_tracked_frames", float(out_of_view_tracked), "frames", "<= 0"),
         Metric("vision.line_rms_mm", shapes["line"][0], "mm"),
         Metric("vision.line_max_mm", shapes["line"][1], "mm"),
     ]
+    metrics += _pointing_metrics("vision.unseen_", unseen)
+    metrics += [
+        Metric("vision.unseen_pointing_max_mm", max(e for v in unseen["takes"].values() for e in v), "mm", "<= 4"),
+        Metric("vision.unseen_circle_frame_rms_mm", _rms(unseen["circle_frame_err"]), "mm", "<= 2"),
+        Metric("vision.unseen_circle_lost_frames", float(unseen["circle_lost"]), "frames"),
+    ]
     return metrics
+
+
+def _rms(values) -> float:
+    return float(np.sqrt(np.mean(np.square(values)))) if len(values) else float("nan")
+
+
+def _pointing_metrics(prefix: str, r: dict) -> list[Metric]:
+    means = [np.mean(v) for v in r["takes"].values()]
+    return [
+        Metric(f"{prefix}pointing_mean_mm", float(np.mean(means)), "mm", "<= 1.5"),
+        Metric(f"{prefix}pointing_sigma_mm", float(np.mean([np.std(v) for v in r["takes"].values()])), "mm"),
+        Metric(f"{prefix}pointing_missed", float(r["missed"]), "takes"),
+        Metric(f"{prefix}static_sigma_max_mm", max(float(np.max(np.mean(v, axis=0))) for v in r["sigmas"].values()),
+               "mm", "<= 0.5"),
+    ]

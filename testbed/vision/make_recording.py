@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from testbed.vision.recordings import write_synthetic
+from testbed.vision.recordings import is_current, write_synthetic
 from testbed.vision.scenarios import SCENARIOS
 from testbed.vision.synthetic import CameraModel, FixturesMissing, HandCrop, MarkerSpec, Scene, overhead_camera
 
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--if-missing", action="store_true", help="do nothing if the recording exists")
     args = parser.parse_args(argv)
-    if args.if_missing and args.out.exists():
+    if args.if_missing and is_current(args.out):
         return 0
     try:
         truth = write_synthetic(args.out, scene(args.hand, args.seed), SCENARIOS[args.scenario]())

@@ -16,9 +16,17 @@ from shared import poses
 from testbed.vision import scenarios as S
 from testbed.vision.synthetic import FrameSpec, Scene
 
+RENDERER = 2  # bumped when rendered recordings change (2: D415 colour at 848x480, finger thickness, pitch)
+
 
 def truth_path(recording: Path) -> Path:
     return recording.with_suffix(".truth.json")
+
+
+def is_current(recording: Path) -> bool:
+    """A cached recording made by this renderer (an older one is made again)."""
+    truth = truth_path(recording)
+    return recording.exists() and truth.exists() and json.loads(truth.read_text()).get("renderer") == RENDERER
 
 
 def tip_in_view(meta: dict, p_target, border_px: float = 0.0) -> bool:
@@ -58,7 +66,7 @@ def write_synthetic(path: Path, scene: Scene, frames: list[FrameSpec], paced: bo
                 "finger_dir_target": None if spec.hand is None else scene.finger_direction(spec.hand).round(6).tolist(),
             })
     meta = {
-        "recording": path.name, "seed": scene.seed, "hand": scene.hand.name,
+        "recording": path.name, "renderer": RENDERER, "seed": scene.seed, "hand": scene.hand.name,
         "X_target_color": {"translation": scene.X_target_color[:3, 3].tolist(),
                            "rotvec": poses.rotvec(scene.X_target_color).tolist()},
         "marker": asdict(scene.marker), "color": asdict(scene.camera.color), "depth": asdict(scene.camera.depth),

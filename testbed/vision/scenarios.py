@@ -6,18 +6,19 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from services.vision.config import CalibrationConfig
 from testbed.vision.synthetic import FrameSpec, HandPose
 
 FINGER_HEIGHT_M = 0.012  # fingertip apex above the table while pointing
 
 
-def hold(p, frames: int, label: str, yaw: float = 0.0) -> list[FrameSpec]:
-    return [FrameSpec(HandPose(np.asarray(p, float), yaw), label=label) for _ in range(frames)]
+def hold(p, frames: int, label: str, yaw: float = 0.0, pitch: float = 0.0) -> list[FrameSpec]:
+    return [FrameSpec(HandPose(np.asarray(p, float), yaw, pitch), label=label) for _ in range(frames)]
 
 
-def move(p0, p1, frames: int, label: str, yaw: float = 0.0) -> list[FrameSpec]:
+def move(p0, p1, frames: int, label: str, yaw: float = 0.0, pitch: float = 0.0) -> list[FrameSpec]:
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
-    return [FrameSpec(HandPose(p0 + (p1 - p0) * s, yaw), label=label) for s in np.linspace(0, 1, frames)]
+    return [FrameSpec(HandPose(p0 + (p1 - p0) * s, yaw, pitch), label=label) for s in np.linspace(0, 1, frames)]
 
 
 def absent(frames: int, label: str = "absent", marker_visible: bool = True) -> list[FrameSpec]:
@@ -45,15 +46,18 @@ def target_grid(spacing: float = 0.06, height: float = FINGER_HEIGHT_M) -> dict[
     return points
 
 
-def calibration(frames: int = 40, yaw: float = 0.0) -> list[FrameSpec]:
-    """The fingertip held on the marker origin (the default calibration reference)."""
-    return hold([0.0, 0.0, 0.0], frames, "calibrate", yaw)
+CALIBRATION_REFERENCE = np.array(CalibrationConfig().reference_target)
+
+
+def calibration(frames: int = 40, yaw: float = 0.0, pitch: float = 0.0) -> list[FrameSpec]:
+    """The fingertip held on the default calibration reference (the middle of the marker's near edge)."""
+    return hold(CALIBRATION_REFERENCE, frames, "calibrate", yaw, pitch)
 
 
 def demo() -> list[FrameSpec]:
     """What `make demo` plays: calibrate on the marker, point at three targets, trace a line and a circle."""
     t = target_grid()
-    return (absent(5, "start") + calibration(120) + move([0, 0, 0], t["T1"], 25, "approach")
+    return (absent(5, "start") + calibration(120) + move(CALIBRATION_REFERENCE, t["T1"], 25, "approach")
             + hold(t["T1"], 20, "T1") + move(t["T1"], t["T3"], 30, "to T3") + hold(t["T3"], 20, "T3")
             + move(t["T3"], t["T5"], 20, "to T5") + hold(t["T5"], 20, "T5")
             + move(t["T5"], t["T7"], 45, "line") + absent(10, "away")

@@ -1,9 +1,14 @@
 """Synthetic RGB-D scenes for recorded camera streams: a table, a printed ArUco marker at a known pose,
 and a real hand photograph (../shared/fixtures/hands) moved along a known 3D path.
 
-The hand is a flat layer parallel to the table at the fingertip's height; the truth of every frame is
-the manually annotated fingertip apex of the photograph (hands.json), never a tracker's landmark.
-Depth agrees with the geometry (table plane, hand surface) with D415-like noise, edge dropouts and holes.
+The hand is a rounded slab: its outline (the photograph's alpha) lies in a mid-plane through the fingertip
+apex, which may be pitched (the finger pointing down toward the apex), and its surface rises to
+`finger_radius_m` above that plane with a round profile from the outline inward, so the depth camera sees
+the top of the finger, as a real one does, not the apex. The truth of every frame is the manually annotated
+fingertip apex of the photograph (hands.json), never a tracker's landmark. Depth agrees with the geometry
+(table plane, hand surface) with D415-like noise, edge dropouts and holes. Scenes vary what a cell varies:
+camera height and tilt, table colour and texture, lighting, hand size, left or right hand (the crop
+mirrored), finger pitch.
 """
 
 from __future__ import annotations
@@ -39,6 +44,12 @@ class HandCrop:
     rgba: np.ndarray  # H x W x 4, RGB order
     tip_px: tuple[float, float]  # annotated apex of the index fingertip, crop pixels
 
+    def mirrored(self) -> HandCrop:
+        """The other hand: the photograph flipped left to right."""
+        w = self.rgba.shape[1]
+        return HandCrop(f"{self.name}_mirrored", np.ascontiguousarray(self.rgba[:, ::-1]),
+                        (w - 1 - self.tip_px[0], self.tip_px[1]))
+
     @classmethod
     def load_all(cls, folder: Path | None = None) -> list[HandCrop]:
         folder = (folder or fixtures_dir()) / "hands"
@@ -55,9 +66,10 @@ class HandCrop:
 
 @dataclass(frozen=True)
 class CameraModel:
-    """A D415-like camera: colour 1280x720, depth 848x480, depth origin 15 mm beside the colour one."""
+    """A D415 as streamed: colour 848x480 (69° wide: fx 615 px), depth 848x480 (65°: fx 665 px), the depth
+    origin 15 mm beside the colour one."""
 
-    color: Intrinsics = Intrinsics(1280, 720, 930.0, 930.0, 640.0, 360.0)
+    color: Intrinsics = Intrinsics(848, 480, 615.0, 615.0, 424.0, 240.0)
     depth: Intrinsics = Intrinsics(848, 480, 665.0, 665.0, 424.0, 240.0)
     X_color_depth: np.ndarray = field(default_factory=lambda: pose([-0.015, 0.0, 0.0]))
     depth_units_m: float = 0.001
@@ -82,6 +94,7 @@ class MarkerSpec:
 class HandPose:
     p_target: np.ndarray  # fingertip apex in the target frame (m)
     yaw_rad: float = 0.0  # finger direction: target +y turned by yaw about +z
+    pitch_rad: float = 0.0  # the finger pointing down toward the apex by this much (the hand behind it higher)
 
 
 @dataclass(frozen=True)
@@ -100,13 +113,20 @@ class Scene:
     hand_length_m: float = 0.21  # physical height of the crop
     seed: int = 0
     table_rgb: tuple[int, int, int] = (92, 96, 100)
+    table_texture: float = 4.0  # σ of the table's smooth colour variation (grey levels)
+    table_grain: float = 0.0  # amplitude of a wood-like stripe pattern (grey levels)
+    light_gain: float = 1.0  # overall brightness
+    light_gradient: float = 0.0  # brightness change from one side of the image to the other (fraction)
+    finger_radius_m: float = 0.008  # half the finger's thickness: how far its top is above the apex
 
     def __post_init__(self):
         self.rng = np.random.default_rng(self.seed)
         self.X_color_target = poses.inverse(self.X_target_color)
         self.X_depth_target = poses.inverse(self.camera.X_color_depth) @ self.X_color_target
-        self._background = self._render_background()
-        self._table_depth = self._plane_depth(0.0)
+        self._light = self._lighting()
+        self._background = np.clip(self._render_background() * self._light, 0, 255).astype(np.uint8)
+        self._table_depth = self._plane_depth(np.zeros(3), np.array([0.0, 0.0, 1.0]))
+        self._relief = self._hand_relief()
 
     # ---- static parts ---------------------------------------------------------------------------------
 
@@ -120,8 +140,11 @@ class Scene:
         img = np.empty((c.height, c.width, 3), np.uint8)
         img[:] = self.table_rgb
         # a faint, smooth texture so the table is not a flat colour
-        low = cv2.resize(self.rng.normal(0, 4, (c.height // 40, c.width // 40)), (c.width, c.height),
-                         interpolation=cv2.INTER_CUBIC)
+        low = cv2.resize(self.rng.normal(0, self.table_texture, (c.height // 40, c.width // 40)),
+                         (c.width, c.height), interpolation=cv2.INTER_CUBIC)
+        if self.table_grain:
+            x = np.arange(c.width)[None, :] + 8 * np.sin(np.arange(c.height)[:, None] / 37.0)
+            low = low + self.table_grain * np.sin(x / 5.3) * np.sin(x / 23.0)
         img = np.clip(img + low[..., None], 0, 255).astype(np.uint8)
         sheet = self._sheet_texture()
         s = self.marker.sheet_m / sheet.shape[0]
@@ -143,24 +166,37 @@ class Scene:
         sheet[o:o + marker_px, o:o + marker_px] = np.where(marker > 127, 235, 20)
         return sheet
 
-    def _plane_depth(self, height_m: float, region=None) -> np.ndarray:
-        """Depth (m, along the depth camera's axis) of the plane z_target = height_m at every depth pixel."""
+    def _lighting(self) -> np.ndarray:
+        """Per-pixel brightness factor of the colour image."""
+        c = self.camera.color
+        ramp = np.linspace(-0.5, 0.5, c.width)[None, :, None]
+        return np.broadcast_to(self.light_gain * (1 + self.light_gradient * ramp), (c.height, c.width, 1))
+
+    def _hand_relief(self) -> np.ndarray:
+        """Height of the hand's surface above its mid-plane per crop pixel (m): a round profile rising from
+        the outline to finger_radius_m within that distance of it."""
+        s = self.hand_length_m / self.hand.rgba.shape[0]
+        inside = (self.hand.rgba[..., 3] > 127).astype(np.uint8)
+        dist_m = cv2.distanceTransform(inside, cv2.DIST_L2, 5) * s
+        r = self.finger_radius_m
+        return np.sqrt(np.clip(1 - (1 - np.minimum(dist_m, r) / r) ** 2, 0, 1)).astype(np.float32) * r
+
+    def _plane_depth(self, p_plane: np.ndarray, n_plane: np.ndarray, region=None) -> np.ndarray:
+        """Depth (m, along the depth camera's axis) at every depth pixel of the plane through p_plane with
+        normal n_plane (both in the target frame)."""
         d = self.camera.depth
         x0, y0, x1, y1 = region or (0, 0, d.width, d.height)
         u, v = np.meshgrid(np.arange(x0, x1), np.arange(y0, y1))
         rays = np.stack([(u - d.cx) / d.fx, (v - d.cy) / d.fy, np.ones_like(u, float)], axis=-1)
-        X_target_depth = poses.inverse(self.X_depth_target)
-        R = X_target_depth[:3, :3]
-        origin_z = X_target_depth[2, 3]
-        dz = rays @ R[2]  # z_target component of each ray per unit depth
-        return (height_m - origin_z) / dz
+        n_depth = self.X_depth_target[:3, :3] @ n_plane
+        return float(n_depth @ poses.apply(self.X_depth_target, p_plane)) / (rays @ n_depth)
 
     # ---- per frame ------------------------------------------------------------------------------------
 
     def hand_plane(self, hand: HandPose):
-        """Origin and axes (target frame, per crop pixel) of the hand layer."""
+        """Origin and axes (target frame, per crop pixel) of the hand's mid-plane."""
         s = self.hand_length_m / self.hand.rgba.shape[0]
-        up = np.array([-np.sin(hand.yaw_rad), np.cos(hand.yaw_rad), 0.0])
+        up = self.finger_direction(hand)
         right = np.array([np.cos(hand.yaw_rad), np.sin(hand.yaw_rad), 0.0])
         tu, tv = self.hand.tip_px
         origin = np.asarray(hand.p_target, float) - tu * s * right + tv * s * up
@@ -186,21 +222,30 @@ class Scene:
             self._cover_marker(color)
         if spec.hand is not None:
             origin, ex, ey = self.hand_plane(spec.hand)
+            normal = np.cross(ex, ey)
+            normal *= np.sign(normal[2]) / np.linalg.norm(normal)  # up, away from the table
             H = self._homography(cam.color.K, self.X_color_target, origin, ex, ey)
             placed = self._warp_roi(self.hand.rgba, H, (cam.color.width, cam.color.height))
             if placed:
                 (x0, y0, x1, y1), rgba = placed
                 a = rgba[..., 3:4] / 255.0
-                blended = color[y0:y1, x0:x1] * (1 - a) + rgba[..., :3] * a
+                lit = rgba[..., :3] * self._light[y0:y1, x0:x1]
+                blended = color[y0:y1, x0:x1] * (1 - a) + lit * a
                 # sensor noise where it matters (the hand); a noisy full frame would not compress in the file
                 noise = self.rng.standard_normal(blended.shape, dtype=np.float32) * 1.5
                 color[y0:y1, x0:x1] = np.clip(blended + noise, 0, 255).astype(np.uint8)
             Hd = self._homography(cam.depth.K, self.X_depth_target, origin, ex, ey)
-            placed = self._warp_roi(self.hand.rgba[..., 3], Hd, (cam.depth.width, cam.depth.height))
+            layers = np.dstack([self.hand.rgba[..., 3].astype(np.float32) / 255.0, self._relief])
+            placed = self._warp_roi(layers, Hd, (cam.depth.width, cam.depth.height))
             if placed:
-                (x0, y0, x1, y1), alpha = placed
-                alpha = alpha / 255.0
-                hand_depth = self._plane_depth(float(spec.hand.p_target[2]), (x0, y0, x1, y1))
+                (x0, y0, x1, y1), warped = placed
+                alpha, relief = warped[..., 0], warped[..., 1]
+                # the surface the relief above the mid-plane along each pixel's ray, as on a round finger seen
+                # through its axis
+                d = cam.depth
+                u, v = np.meshgrid((np.arange(x0, x1) - d.cx) / d.fx, (np.arange(y0, y1) - d.cy) / d.fy)
+                hand_depth = self._plane_depth(np.asarray(spec.hand.p_target, float), normal,
+                                               (x0, y0, x1, y1)) - relief / np.sqrt(1 + u**2 + v**2)
                 region = depth_m[y0:y1, x0:x1]
                 region[alpha > 0.5] = hand_depth[alpha > 0.5]
                 # stereo depth fails at the hand's silhouette
@@ -228,4 +273,6 @@ class Scene:
         return np.clip(np.round(noisy / self.camera.depth_units_m), 0, 65535).astype(np.uint16)
 
     def finger_direction(self, hand: HandPose) -> np.ndarray:
-        return np.array([-np.sin(hand.yaw_rad), np.cos(hand.yaw_rad), 0.0])
+        """Knuckle → apex, in the target frame."""
+        c = np.cos(hand.pitch_rad)
+        return np.array([-np.sin(hand.yaw_rad) * c, np.cos(hand.yaw_rad) * c, -np.sin(hand.pitch_rad)])
