@@ -24,7 +24,7 @@ tracking:
   beta: 300.0                #   ...and a moving one without lag (cut-off 30 Hz at 0.1 m/s)
   d_cutoff_hz: 0.3
 calibration:
-  reference_target: [0.0, 0.0, 0.0]   # fingertip held on the marker origin
+  reference_target: [0.0, -0.05, 0.0]  # fingertip held on the middle of the marker's near edge (10 cm marker)
   duration_s: 1.0
   user: default
 preview:

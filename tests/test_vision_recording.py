@@ -23,7 +23,7 @@ def test_synthetic_recording_plays_back_with_the_device_geometry(tmp_path):
     assert abs(geometry["depth_units_m"] - 0.001) < 1e-9 and geometry["fps"] == 30
     frames = list(read_raw(rec.path))
     assert [f[0] for f in frames] == list(range(1, 9)), "every frameset, paired, in order"
-    assert frames[0][2].shape == (720, 1280, 3) and frames[0][3].shape == (480, 848)
+    assert frames[0][2].shape == (model.color.height, model.color.width, 3) and frames[0][3].shape == (480, 848)
     hand_depth_mm = frames[-1][3][frames[-1][3] > 0]
     assert 650 < np.median(hand_depth_mm) < 800, "depth agrees with a table 0.72 m below the camera"
     truth = json.loads(rec.path.with_suffix(".truth.json").read_text())

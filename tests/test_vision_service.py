@@ -75,7 +75,7 @@ def test_fingertip_stream_and_calibration_over_the_bus(tmp_path, session_recordi
     assert marker.views_averaged >= 1 and marker.X_camera_target[2] > 0.5
     preview = rec.wait_for(PreviewImage)
     image = cv2.imdecode(np.frombuffer(base64.b64decode(preview.jpeg_base64), np.uint8), cv2.IMREAD_COLOR)
-    assert image.shape == (preview.height, preview.width, 3) == (360, 640, 3)
+    assert image.shape == (preview.height, preview.width, 3) == (640 * 480 // 848, 640, 3)  # 848x480, 640 wide
 
 
 class StallingCamera:
