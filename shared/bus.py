@@ -86,6 +86,7 @@ class Bus:
         self._lock = threading.Lock()
         self._subscriptions: list[_Subscription] = []
         self._retained: dict[str, tuple[bytes, int]] = {}
+        self._queued_retained: set[str] = set()  # published while disconnected: paho sends them on connect
         self._connected = threading.Event()
         self._delivery = threading.Condition()
         self._delivered: OrderedDict[int, int] = OrderedDict()  # mid → PUBACK reason code (bounded)
@@ -159,6 +160,10 @@ class Bus:
         """Send bytes as they are (tools and tests); QoS 1 messages are queued while disconnected."""
         if retain:
             self._retained[topic] = (payload, qos)
+            if qos > 0 and not self._connected.is_set():
+                self._queued_retained.add(topic)
+            else:
+                self._queued_retained.discard(topic)
         info = self._client.publish(topic, payload, qos=qos, retain=retain)
         if info.rc not in (mqtt.MQTT_ERR_SUCCESS, mqtt.MQTT_ERR_NO_CONN):
             log.warning("%s: publish to %s failed: %s", self.service, topic, mqtt.error_string(info.rc))
@@ -231,8 +236,10 @@ class Bus:
             client.subscribe(sub.pattern, qos=sub.channel.qos)
         status = self._encode(ServiceStatus(service=self.service, availability=Availability.online))
         self._retained[self._status_topic] = (status, 1)
-        for topic, (payload, qos) in self._retained.items():
-            client.publish(topic, payload, qos=qos, retain=True)
+        for topic, (payload, qos) in list(self._retained.items()):
+            if topic not in self._queued_retained:  # a queued one goes out anyway: twice, with one seq
+                client.publish(topic, payload, qos=qos, retain=True)
+        self._queued_retained.clear()
         self._connected.set()
 
     @staticmethod

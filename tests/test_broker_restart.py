@@ -4,8 +4,10 @@ sent during the outage are delivered."""
 import shutil
 
 from shared import topics
+from shared.bus import Bus
 from shared.commands import Command, Mode
-from shared.messages import FsmState, Intent, IntentSource, ServiceStatus
+from shared.messages import CameraState, CameraStatus, FsmState, Intent, IntentSource, ServiceStatus
+from testbed.harness import bus_settings
 
 
 def keyboard(command: Command) -> Intent:
@@ -41,3 +43,20 @@ def test_service_republishes_retained_state_to_a_broker_that_lost_everything(bro
     assert late.wait_for(FsmState, timeout_s=20).mode is Mode.playback
     assert late.wait_for(ServiceStatus).availability == "online"
     assert fsm.process.poll() is None, "the service rode out the outage"
+
+
+def test_retained_state_published_before_connecting_arrives_once(broker, client):
+    """A service's first retained message (the camera's `starting`) sent before its bus connected arrived
+    twice with one sequence number: once from the client's queue, once from the republish on connect."""
+    watcher = client().watch(topics.CAMERA, "vision").start()
+    bus = Bus(bus_settings(broker.files), "cell1", "vision", persistent=False)
+    try:
+        bus.publish(topics.CAMERA, CameraStatus(camera="c", state=CameraState.starting, detail="d", fps=30.0))
+        bus.start(wait_s=10)
+        bus.publish(topics.CAMERA, CameraStatus(camera="c", state=CameraState.streaming, detail="d", fps=30.0))
+        # one publisher, one topic: in order, so a second `starting` would have come before this
+        watcher.wait_for(CameraStatus, lambda m: m.state is CameraState.streaming)
+        starting = [m for m in watcher.of(CameraStatus) if m.state is CameraState.starting]
+        assert len(starting) == 1, [m.header.seq for m in starting]
+    finally:
+        bus.close(publish_offline=False)
