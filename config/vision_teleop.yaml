@@ -10,3 +10,5 @@ filters:
 tracking:
   max_predicted_frames: 3    # losing the hand stops the robot: bridge only the shortest dropouts
   roi: [0.0, 0.0, 1.0, 1.0]  # the palm is near this camera: the whole image
+  min_cutoff_hz: 4.0         # a plain low-pass (about the 3-frame average it replaces): the teleop
+  beta: 0.0                  #   service filters the palm again with its own One Euro (services/teleop)

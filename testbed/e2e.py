@@ -210,6 +210,24 @@ def _densify(line: np.ndarray, step: float = 0.001) -> np.ndarray:
     return np.array(out)
 
 
+def _playing_window(executed: np.ndarray, path: np.ndarray, start: int) -> tuple[int, int] | None:
+    """The samples the robot plays `path` in, at or after `start`: to the first arrival at its last waypoint
+    after leaving the first, from the last time at the first before that. When one spline ends where the next
+    begins, the robot lifts, moves and comes down there again: that transfer belongs to neither path."""
+    def near(p, after):
+        return np.flatnonzero(np.linalg.norm(executed[after:] - p, axis=1) < REACHED_M) + after
+
+    at_first = near(path[0], start)
+    if not len(at_first):
+        return None
+    away = np.flatnonzero(np.linalg.norm(executed[at_first[0]:] - path[0], axis=1) >= REACHED_M)
+    at_last = near(path[-1], at_first[0] + int(away[0])) if len(away) else []
+    if not len(at_last):
+        return None
+    end = int(at_last[0])
+    return int(at_first[at_first <= end][-1]), end
+
+
 def deviations(task: Task, X_base_target: np.ndarray, executed: np.ndarray,
                taught_paths: list[np.ndarray]) -> np.ndarray:
     """Every deviation in metres: each true point to the nearest TCP sample (the robot stops on it); each
@@ -227,11 +245,12 @@ def deviations(task: Task, X_base_target: np.ndarray, executed: np.ndarray,
         out += list(d_truth)
         nearest = np.minimum(nearest, _polyline_distance(executed, truth)[0])
     playing = np.zeros(len(executed), bool)
+    done = 0  # paths are played in order: each window starts after the one before
     for path in taught_paths:
-        at_first = np.flatnonzero(np.linalg.norm(executed - path[0], axis=1) < REACHED_M)
-        at_last = np.flatnonzero(np.linalg.norm(executed - path[-1], axis=1) < REACHED_M)
-        if len(at_first) and len(at_last) and at_last[-1] > at_first[0]:
-            playing[at_first[0]:at_last[-1] + 1] = True
+        window = _playing_window(executed, path, done)
+        if window is not None:
+            playing[window[0]:window[1] + 1] = True
+            done = window[1] + 1
     if truths:
         out += list(nearest[playing])
     return np.array(out)

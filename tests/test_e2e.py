@@ -55,3 +55,22 @@ def test_deviation_measure_ignores_approach_and_lift_and_catches_a_bump():
     bumped = executed.copy()
     bumped[16 + 25, 1] += 0.005  # 5 mm off the first edge in the middle
     assert deviations(task, np.eye(4), bumped, taught).max() * 1000 == pytest.approx(5.0, abs=0.6)
+
+
+def test_deviation_measure_leaves_out_the_lift_between_splines_that_share_a_corner():
+    """Task (c): one edge ends where the next begins. The robot lifts there, and comes down again on the
+    same corner; that lift counted as 29 mm off the path once the taught corners were within 1 mm of
+    each other."""
+    import numpy as np
+
+    from testbed.e2e import deviations
+    from testbed.tasks import Task
+
+    edge_1 = np.array([[x, -0.10, 0.012] for x in np.linspace(-0.05, 0.05, 50)])
+    edge_2 = np.array([[0.05, y, 0.012] for y in np.linspace(-0.10, -0.18, 40)])
+    task = Task("t", "two edges", paths=[edge_1, edge_2])
+    taught = [edge_1, edge_2 + [0.0, 0.0, -0.0008]]  # the second starts 0.8 mm below where the first ended
+    down = np.linspace([0.0, 0.0, 0.03], [0.0, 0.0, 0.0], 16)
+    executed = np.vstack([taught[0][0] + down, taught[0], taught[0][-1] + down[::-1],
+                          taught[1][0] + down, taught[1], taught[1][-1] + down[::-1]])
+    assert deviations(task, np.eye(4), executed, taught).max() < 1.5e-3
