@@ -78,6 +78,16 @@ def _local_crossing(samples: np.ndarray, s: np.ndarray, near: float, min_contras
     return edge if edge is not None and abs(edge - near) <= reach else None
 
 
+def _depth_at(frame: Frame, px: np.ndarray) -> np.ndarray:
+    """Depth (m) at each of the pixels px (N x 2, nearest pixel); 0 where there is none or outside the image."""
+    ij = np.rint(px).astype(int)
+    h, w = frame.depth.shape
+    ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
+    z = np.zeros(len(px))
+    z[ok] = frame.depth[ij[ok, 1], ij[ok, 0]] * frame.depth_scale
+    return z
+
+
 def depth_end(frame: Frame, tip: np.ndarray, dip: np.ndarray, step_m: float = 0.006) -> float | None:
     """How far from dip along dip → tip the depth leaves the finger: the first pixel past 0.6 of the way to
     the tip that is `step_m` farther than the finger's top near the tip (or has no depth); None if it never
@@ -85,11 +95,7 @@ def depth_end(frame: Frame, tip: np.ndarray, dip: np.ndarray, step_m: float = 0.
     length = float(np.linalg.norm(tip - dip))
     u = (tip - dip) / length
     s = np.arange(0.4 * length, 2.2 * length, 1.0)
-    ij = np.rint(dip + s[:, None] * u).astype(int)
-    h, w = frame.depth.shape
-    ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
-    z = np.zeros(len(s))
-    z[ok] = frame.depth[ij[ok, 1], ij[ok, 0]] * frame.depth_scale
+    z = _depth_at(frame, dip + s[:, None] * u)
     on_finger = z[(s <= 0.9 * length) & (z > 0)]
     if on_finger.size < 2:
         return None
@@ -136,11 +142,7 @@ def _top_line(frame: Frame, intrinsics: Intrinsics, start: np.ndarray, end: np.n
     n = np.array([-u[1], u[0]])
     along, across = np.meshgrid(np.arange(0.0, span, 1.0), np.arange(-half_width, half_width + 1e-9, 1.0))
     px = start + along.reshape(-1, 1) * u + across.reshape(-1, 1) * n
-    ij = np.rint(px).astype(int)
-    h, w = frame.depth.shape
-    ok = (ij[:, 0] >= 0) & (ij[:, 0] < w) & (ij[:, 1] >= 0) & (ij[:, 1] < h)
-    z = np.zeros(len(px))
-    z[ok] = frame.depth[ij[ok, 1], ij[ok, 0]] * frame.depth_scale
+    z = _depth_at(frame, px)
     keep = z > 0
     s, z = along.reshape(-1)[keep], z[keep]
     for _ in range(3):

@@ -82,8 +82,7 @@ def _accuracy(sc: Scene, tracker, rng, tmp: Path, takes: list[tuple[str, int]], 
     _, profile = _run(tmp / f"{tag}_cal.db3", tracker, FingerProfile(user="bench"), filters, calibrate=True)
     write_synthetic(tmp / f"{tag}_points.db3", sc, _pointing_frames(rng, takes, max_pitch))
     rows, _ = _run(tmp / f"{tag}_points.db3", tracker, profile, filters)
-    out = {"takes": {}, "sigmas": {}, "missed": 0, "timings": [o.timings_ms for _, o, _ in rows], "profile": profile,
-           "vectors": []}
+    out = {"takes": {}, "sigmas": {}, "missed": 0, "timings": [o.timings_ms for _, o, _ in rows], "profile": profile}
     for name, k in takes:
         settled = [(t, o) for t, o, _ in rows if t["label"] == f"{name}#{k}"][SETTLE:]
         pts = np.array([o.p_target for _, o in settled if o.p_target is not None])
@@ -91,8 +90,7 @@ def _accuracy(sc: Scene, tracker, rng, tmp: Path, takes: list[tuple[str, int]], 
             out["missed"] += 1
             continue
         truth = np.array(settled[0][0]["p_target"])
-        out["vectors"].append((pts.mean(axis=0) - truth) * 1000)
-        out["takes"].setdefault(name, []).append(np.linalg.norm(out["vectors"][-1]))
+        out["takes"].setdefault(name, []).append(np.linalg.norm(pts.mean(axis=0) - truth) * 1000)
         out["sigmas"].setdefault(name, []).append(pts.std(axis=0) * 1000)
     frames = S.absent(3, "start") + S.circle(S.target_grid()["T5"], circle_radius, 120, "circle")
     write_synthetic(tmp / f"{tag}_circle.db3", sc, frames)
