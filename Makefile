@@ -9,7 +9,7 @@ export PATH := $(abspath $(VENV))/bin:$(PATH)
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml constraints.txt requirements-models.txt scripts/setup.sh
+$(STAMP): pyproject.toml constraints.txt requirements-models.txt scripts/setup.sh tests/asyncapi/package-lock.json
 	bash scripts/setup.sh
 	touch $@
 

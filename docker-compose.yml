@@ -58,7 +58,7 @@ services:
     volumes:
       - ./build/broker/docker/mosquitto.conf:/mosquitto/config/mosquitto.conf:ro
       - ./build/broker/docker/passwd:/mosquitto/config/passwd:ro
-      - ./broker/acl:/mosquitto/config/acl:ro
+      - ./build/broker/docker/acl:/mosquitto/config/acl:ro
       - broker-data:/mosquitto/data
     restart: unless-stopped
 

@@ -5,16 +5,25 @@ What it does for a service:
   or restarts later is waited for, with a clear log line, instead of crashing the service;
 - keeps a persistent session (fixed client id, session expiry) so QoS 1 messages survive a reconnect;
 - sets a retained `offline` last will on the service's status topic and publishes `online` on connect;
-- stamps every outgoing message's header (source, sequence number, time);
+- stamps every outgoing message's header (source, sequence number, time); sequence numbers start at the
+  start time in microseconds, so they keep increasing across restarts;
+- sends commands (momentary channels) unretained with an MQTT 5 message expiry, so a command queued for a
+  service that is down is dropped by the broker instead of executed minutes later;
 - remembers what it published retained and publishes it again after a reconnect, so a broker that lost
   its state (restart without persistence) gets it back;
-- validates every incoming payload against the channel's model; a refused one (too large, not JSON,
-  wrong schema) is answered on the service's own `error` topic and never reaches the handler.
+- validates every incoming payload against the channel's model, strictly (finite numbers, no booleans or
+  strings for numbers); checks that the topic's publisher (the broker-authenticated account: the ACL lets an
+  account write only below its own name) is one the channel allows and is the header's source; refuses a
+  command that is retained or stamped longer ago than `command_max_age_s`. A refused message is answered on
+  the service's own `error` topic and never reaches the handler;
+- passes on a retained state (but a service's status, whose last will is stamped at connect) only if it is
+  not older than the newest seen on its topic: a restarted broker may serve a state from its last autosave.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import socket
 import threading
 import time
@@ -27,6 +36,7 @@ import paho.mqtt.client as mqtt
 from paho.mqtt.enums import CallbackAPIVersion
 from paho.mqtt.packettypes import PacketTypes
 from paho.mqtt.properties import Properties
+from paho.mqtt.subscribeoptions import SubscribeOptions
 from pydantic import ValidationError
 
 from shared import topics
@@ -82,7 +92,8 @@ class Bus:
         self.account = account or service
         self.handled = 0
         self.errors = 0
-        self._seq = 0
+        self._seq = time.time_ns() // 1000  # µs at start: later than any number the last run used
+        self._newest: dict[str, tuple[float, int]] = {}  # retained topic → (stamp, seq) last passed on
         self._lock = threading.Lock()
         self._subscriptions: list[_Subscription] = []
         self._retained: dict[str, tuple[bytes, int]] = {}
@@ -150,21 +161,29 @@ class Bus:
         """Publish on this service's own topic of `channel`, with the channel's QoS and retain flag."""
         if not isinstance(msg, channel.model):
             raise TypeError(f"{channel.kind} carries {channel.model.__name__}, not {type(msg).__name__}")
-        return self.publish_message(channel.topic(self.cell, self.service), msg, channel.qos, channel.retain)
+        expiry = math.ceil(self.settings.command_max_age_s) if channel.momentary else None
+        return self.publish_message(channel.topic(self.cell, self.service), msg, channel.qos, channel.retain,
+                                    expiry)
 
-    def publish_message(self, topic: str, msg: Message, qos: int, retain: bool) -> Sent:
+    def publish_message(self, topic: str, msg: Message, qos: int, retain: bool, expiry_s: int | None = None) -> Sent:
         payload, seq = self._stamp(msg)
-        return Sent(seq, self.publish_raw(topic, payload, qos, retain).mid, self)
+        return Sent(seq, self.publish_raw(topic, payload, qos, retain, expiry_s).mid, self)
 
-    def publish_raw(self, topic: str, payload: bytes, qos: int = 1, retain: bool = False) -> mqtt.MQTTMessageInfo:
-        """Send bytes as they are (tools and tests); QoS 1 messages are queued while disconnected."""
+    def publish_raw(self, topic: str, payload: bytes, qos: int = 1, retain: bool = False,
+                    expiry_s: int | None = None) -> mqtt.MQTTMessageInfo:
+        """Send bytes as they are (tools and tests); QoS 1 messages are queued while disconnected. With
+        expiry_s, the broker drops the message if it cannot deliver it within that many seconds."""
+        properties = None
+        if expiry_s is not None:
+            properties = Properties(PacketTypes.PUBLISH)
+            properties.MessageExpiryInterval = expiry_s
         if retain:
             self._retained[topic] = (payload, qos)
             if qos > 0 and not self._connected.is_set():
                 self._queued_retained.add(topic)
             else:
                 self._queued_retained.discard(topic)
-        info = self._client.publish(topic, payload, qos=qos, retain=retain)
+        info = self._client.publish(topic, payload, qos=qos, retain=retain, properties=properties)
         if info.rc not in (mqtt.MQTT_ERR_SUCCESS, mqtt.MQTT_ERR_NO_CONN):
             log.warning("%s: publish to %s failed: %s", self.service, topic, mqtt.error_string(info.rc))
         return info
@@ -191,8 +210,13 @@ class Bus:
         pattern = channel.pattern(self.cell, publisher)
         self._subscriptions.append(_Subscription(pattern, channel, handler))
         if self.connected:
-            self._client.subscribe(pattern, qos=channel.qos)
+            self._client.subscribe(pattern, options=self._options(channel))
         return pattern
+
+    @staticmethod
+    def _options(channel: topics.Channel) -> SubscribeOptions:
+        # a command's retain flag as its publisher set it, also when it comes live: a retained one is refused
+        return SubscribeOptions(qos=channel.qos, retainAsPublished=channel.momentary)
 
     def _on_message(self, client, userdata, msg: mqtt.MQTTMessage) -> None:
         for sub in self._subscriptions:
@@ -205,9 +229,17 @@ class Bus:
             self._refuse(msg, f"payload of {size} bytes exceeds the limit of {self.settings.max_payload_bytes}")
             return
         try:
-            parsed = sub.channel.model.model_validate_json(msg.payload)
+            parsed = sub.channel.model.model_validate_json(msg.payload, strict=True)
         except ValidationError as exc:
             self._refuse(msg, f"invalid {sub.channel.model.__name__}: {_describe_validation(exc)}")
+            return
+        reason = self._unauthorised(sub.channel, msg.topic, parsed) or self._stale(sub.channel, msg, parsed)
+        if reason is not None:
+            self._refuse(msg, reason)
+            return
+        # a status is exempt: its `offline` is the last will, stamped when the service connected
+        if sub.channel.retain and sub.channel is not topics.STATUS and not self._is_newest(msg.topic, parsed):
+            log.info("%s: ignored a state on %s older than one already seen", self.service, msg.topic)
             return
         try:
             sub.handler(parsed, msg.topic)
@@ -215,6 +247,40 @@ class Bus:
         except Exception as exc:  # a handler bug must not take the service down
             log.exception("%s: handler for %s failed", self.service, msg.topic)
             self._refuse(msg, f"handler failed: {type(exc).__name__}: {exc}")
+
+    @staticmethod
+    def _unauthorised(channel: topics.Channel, topic: str, parsed: Message) -> str | None:
+        """Why the publisher may not say this: the topic's service segment is the account the broker
+        authenticated (its ACL lets an account write only below its own name)."""
+        _, publisher, kind = topics.parse(topic)
+        if channel.publishers != topics.EVERY_SERVICE and publisher not in channel.publishers:
+            return f"{publisher!r} may not publish {kind!r}: only {', '.join(channel.publishers)} may"
+        if parsed.header.source != publisher:
+            return f"header.source {parsed.header.source!r} is not the publishing account {publisher!r}"
+        return None
+
+    def _stale(self, channel: topics.Channel, msg: mqtt.MQTTMessage, parsed: Message) -> str | None:
+        """Why a command is not one given now: retained, or stamped too long ago (or ahead of this clock)."""
+        if not channel.momentary:
+            return None
+        if msg.retain:
+            return f"a retained {channel.kind!r} is never obeyed: commands are momentary (publish without retain)"
+        age = time.time() - parsed.header.stamp
+        limit = self.settings.command_max_age_s
+        if age > limit:
+            return (f"stale {channel.kind!r}: stamped {age:.1f} s ago, more than bus.command_max_age_s "
+                    f"({limit:g} s); give the command again")
+        if age < -limit:
+            return f"{channel.kind!r} stamped {-age:.1f} s in the future: the publisher's clock is wrong"
+        return None
+
+    def _is_newest(self, topic: str, parsed: Message) -> bool:
+        key = (parsed.header.stamp, parsed.header.seq)
+        with self._lock:
+            if key < self._newest.get(topic, (-math.inf, -1)):
+                return False
+            self._newest[topic] = key
+            return True
 
     def _refuse(self, msg: mqtt.MQTTMessage, reason: str) -> None:
         self.errors += 1
@@ -233,7 +299,7 @@ class Bus:
         log.info("%s: connected to %s:%s (session present: %s)", self.service, self.settings.host,
                  self.settings.port, flags.session_present)
         for sub in self._subscriptions:
-            client.subscribe(sub.pattern, qos=sub.channel.qos)
+            client.subscribe(sub.pattern, options=self._options(sub.channel))
         status = self._encode(ServiceStatus(service=self.service, availability=Availability.online))
         self._retained[self._status_topic] = (status, 1)
         for topic, (payload, qos) in list(self._retained.items()):

@@ -43,6 +43,10 @@ class BusSettings(BaseModel):
                               description="Folder of <account>.password files written by broker setup.")
     password: SecretStr | None = Field(None, description="Overrides the password file.")
     max_payload_bytes: int = Field(256 * 1024, ge=1024, description="Larger messages are refused.")
+    command_max_age_s: float = Field(2.0, gt=0, le=60, description=(
+        "A command (intent, mode or robot command, playback parameters...) stamped longer ago than this is "
+        "refused, and the broker drops it undelivered after that many seconds (MQTT 5 message expiry): a "
+        "command nobody gave now never moves the cell."))
 
     def password_for(self, account: str) -> str:
         if self.password is not None:

@@ -14,6 +14,10 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from shared.commands import Command, Mode, ServiceEvent
 
+WIRE = ConfigDict(extra="forbid", allow_inf_nan=False)
+"""Every model on the wire: unknown fields refused, numbers finite (the bus also validates strictly: no
+booleans or strings for numbers)."""
+
 SCHEMA_VERSION = 1
 """Major version of the payload schema. A receiver refuses any other major version."""
 
@@ -33,7 +37,7 @@ Slots = dict[Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]{0,31}$")], SlotValue
 
 
 class Header(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
 
     schema_version: int = Field(SCHEMA_VERSION, description="Major schema version of the payload.")
     source: str = Field("", description="Service that published the message.")
@@ -51,7 +55,7 @@ class Header(BaseModel):
 class Message(BaseModel):
     """Base of every payload: strict (unknown fields are refused) and headed."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
 
     header: Header = Field(default_factory=Header)
 
@@ -129,7 +133,7 @@ class FsmState(Message):
 
 
 class CommandHelp(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
 
     command: Command
     phrases: list[str]
@@ -333,7 +337,7 @@ class RobotConnection(Message):
 
 
 class Waypoint(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
 
     pose: Pose6
     blend_m: float = Field(0.0, ge=0, le=0.5, description="Blend radius at this waypoint (0 = stop here).")
@@ -342,7 +346,7 @@ class Waypoint(BaseModel):
 class MovePath(BaseModel):
     """Linear moves through waypoints (movel, or process-speed movep), blended where a radius is given."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
     kind: Literal["move_path"] = "move_path"
     waypoints: list[Waypoint] = Field(min_length=1, max_length=2000)
     speed_mps: float = Field(gt=0, le=3.0)
@@ -351,7 +355,7 @@ class MovePath(BaseModel):
 
 
 class MoveTo(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
     kind: Literal["move_to"] = "move_to"
     pose: Pose6
     speed_mps: float = Field(gt=0, le=3.0)
@@ -361,7 +365,7 @@ class MoveTo(BaseModel):
 class ServoTo(BaseModel):
     """One target of a servo stream (teleoperation); the stream must keep coming or the watchdog stops it."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
     kind: Literal["servo"] = "servo"
     pose: Pose6
     period_s: float = Field(0.008, ge=0.002, le=0.2)
@@ -372,7 +376,7 @@ class ServoTo(BaseModel):
 class JogJoint(BaseModel):
     """Joint speeds (rad/s, base to wrist 3); repeated while jogging, like Jog."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
     kind: Literal["jog_joint"] = "jog_joint"
     speeds: Joints6
     acceleration_rads2: float = Field(1.0, gt=0, le=10.0)
@@ -381,26 +385,26 @@ class JogJoint(BaseModel):
 class Jog(BaseModel):
     """A TCP twist in the base frame; repeated while jogging (the watchdog stops a quiet stream)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
     kind: Literal["jog"] = "jog"
     twist: Twist6
     acceleration_mps2: float = Field(0.5, gt=0, le=5.0)
 
 
 class StopMotion(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
     kind: Literal["stop"] = "stop"
     deceleration_mps2: float = Field(2.0, gt=0, le=15.0)
 
 
 class SetSpeedFraction(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
     kind: Literal["speed_fraction"] = "speed_fraction"
     fraction: float = Field(ge=0.0, le=1.0)
 
 
 class SetTcp(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
     kind: Literal["set_tcp"] = "set_tcp"
     X_flange_tcp: Pose6
 
@@ -408,7 +412,7 @@ class SetTcp(BaseModel):
 class ResetStop(BaseModel):
     """Release a protective stop (after the cause is gone) and restart the control program."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
     kind: Literal["reset_stop"] = "reset_stop"
 
 
@@ -517,7 +521,7 @@ class HandEyeStart(Message):
 
 
 class HandEyeMethod(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
 
     method: str
     X_tcp_camera: Pose6
@@ -546,7 +550,7 @@ class HandEyeResult(Message):
 class ObjectView(BaseModel):
     """A taught object as the GUI shows it (target frame, m)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = WIRE
 
     kind: Literal["point", "spline"]
     points: list[Vec3] = Field(description="The point, or the spline's robot waypoints.")

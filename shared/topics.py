@@ -46,6 +46,7 @@ class Channel:
     retain: bool
     publishers: tuple[str, ...]  # ("*",) = every service
     description: str
+    momentary: bool = False  # a command: never retained, expires, refused when stale (shared/bus.py)
 
     def topic(self, cell: str, service: str) -> str:
         if self.publishers != ("*",) and service not in self.publishers:
@@ -68,13 +69,13 @@ HEARTBEAT = Channel("heartbeat", m.Heartbeat, 0, False, EVERY_SERVICE,
 ERROR = Channel("error", m.ErrorReport, 1, False, EVERY_SERVICE,
                 "A message the service refused (invalid JSON, schema, size) and why.")
 INTENT = Channel("intent", m.Intent, 1, False, INTENT_SOURCES,
-                 "A user's command from voice, the GUI or the keyboard.")
+                 "A user's command from voice, the GUI or the keyboard.", momentary=True)
 FSM_STATE = Channel("state", m.FsmState, 1, True, ("fsm",),
                     "Retained current mode, sub-state and the commands allowed in it.")
 FSM_RESULT = Channel("result", m.IntentResult, 1, False, ("fsm",),
                      "The FSM's answer to each intent: accepted, rejected with a reason, or help.")
 MODE_COMMAND = Channel("mode_command", m.ModeCommand, 1, False, ("fsm",),
-                       "An accepted command forwarded to the active mode's service.")
+                       "An accepted command forwarded to the active mode's service.", momentary=True)
 MODE_EVENT = Channel("event", m.ModeEvent, 1, False, MODE_SERVICES,
                      "A mode service's report that changes the FSM's sub-state.")
 
@@ -94,7 +95,7 @@ CALIBRATION = Channel("calibration", m.CalibrationResult, 1, False, ("vision",),
 UTTERANCE = Channel("utterance", m.Utterance, 1, False, ("voice",),
                     "Every utterance heard: transcript, intent or rejection, confidence, latency.")
 TALK = Channel("talk", m.TalkButton, 1, False, ("gui", "cli"),
-               "Push-to-talk button state, when the voice service is set to push-to-talk.")
+               "Push-to-talk button state, when the voice service is set to push-to-talk.", momentary=True)
 
 TELEOP_STATUS = Channel("teleop_status", m.TeleopStatus, 1, True, ("teleop",),
                         "Retained: locked hand, dead-zone box, offset, motion, axes, gain, whether it drives.")
@@ -105,19 +106,23 @@ ROBOT_STATE = Channel("robot_state", m.RobotState, 0, False, ("robot_bridge",),
 ROBOT_CONNECTION = Channel("robot_connection", m.RobotConnection, 1, True, ("robot_bridge",),
                            "Retained: online, offline (stopped cleanly) or broken (lost; reconnecting), with why.")
 ROBOT_COMMAND = Channel("robot_command", m.RobotCommand, 1, False, ROBOT_CLIENTS,
-                        "A motion or setting for the robot bridge (path, pose, servo, jog, stop, speed, TCP).")
+                        "A motion or setting for the robot bridge (path, pose, servo, jog, stop, speed, TCP).",
+                        momentary=True)
 ROBOT_RESULT = Channel("robot_result", m.RobotResult, 1, False, ("robot_bridge",),
                        "What became of a robot command: accepted, progress, done, refused, failed, stopped.")
 ESTOP = Channel("estop", m.EmergencyStop, 1, False, EVERY_SERVICE,
-                "Emergency stop: the bridge stops the robot at once and refuses motion until a reset.")
+                "Emergency stop: the bridge stops the robot at once and refuses motion until a reset. Not "
+                "momentary on purpose: a late or retained stop is still obeyed (stopping is always safe), and "
+                "the bridge keeps the latch on disk across its restarts.")
 CAPTURE = Channel("capture", m.CaptureRequest, 1, False, ("handeye",),
-                  "Ask the robot-mounted camera for a still.")
+                  "Ask the robot-mounted camera for a still.", momentary=True)
 ROBOT_CAMERA = Channel("robot_camera", m.CameraFrame, 1, False, ("sim_robot",),
                        "A lossless still of the robot-mounted camera, answering a capture request.")
 SIM_STATUS = Channel("sim_status", m.SimulatorStatus, 1, True, ("sim_robot",),
                      "Retained, every second: the simulated controller's cycles, late cycles and stalls.")
 HANDEYE_START = Channel("handeye_start", m.HandEyeStart, 1, False, ("cli",),
-                        "Start a hand-eye calibration directly (the FSM's robot_calibration mode is the other way).")
+                        "Start a hand-eye calibration directly (the FSM's robot_calibration mode is the other way).",
+                        momentary=True)
 HANDEYE_RESULT = Channel("handeye_result", m.HandEyeResult, 1, True, ("handeye",),
                          "Retained: progress and result of the latest hand-eye calibration.")
 
@@ -126,7 +131,7 @@ TEACHING_PROGRESS = Channel("teaching_progress", m.TeachingProgress, 1, True, ("
 PLAYBACK_PROGRESS = Channel("playback_progress", m.PlaybackProgress, 1, True, ("playback",),
                             "Retained: the loaded program, parameters, dry-run path and playing progress.")
 PLAYBACK_PARAMETERS = Channel("playback_parameters", m.PlaybackParametersSet, 1, False, ("gui", "cli"),
-                              "Playback parameters in SI units from the GUI or keyboard.")
+                              "Playback parameters in SI units from the GUI or keyboard.", momentary=True)
 
 CHANNELS: tuple[Channel, ...] = (
     STATUS, HEARTBEAT, ERROR, INTENT, FSM_STATE, FSM_RESULT, MODE_COMMAND, MODE_EVENT,

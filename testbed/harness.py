@@ -34,7 +34,9 @@ class ServiceProcess:
     def __init__(self, name: str, files: BrokerFiles, cell: str = "cell1", env: dict[str, str] | None = None,
                  log_dir: Path | None = None):
         self.name, self.files, self.cell = name, files, cell
-        self.env = {**os.environ, **bus_env(files, cell), "PYTHONUNBUFFERED": "1", **(env or {})}
+        # a bridge here keeps its emergency stop beside its broker: a test's stop never latches another run's
+        self.env = {**os.environ, **bus_env(files, cell), "NOCODE_ESTOP_LATCH_DIR": str(files.root / "estop"),
+                    "PYTHONUNBUFFERED": "1", **(env or {})}
         self.log_path = (log_dir or files.root) / f"{name}-{cell}.log"
         self.process: subprocess.Popen | None = None
 

@@ -91,8 +91,8 @@ def client(broker):
     """A connected bus client with the keyboard's account (cli), plus a recorder on it."""
     made: list[Bus] = []
 
-    def make(cell: str = "cell1", account: str = "cli") -> Recorder:
-        bus = Bus(bus_settings(broker.files), cell, account, persistent=False)
+    def make(cell: str = "cell1", account: str = "cli", **settings) -> Recorder:
+        bus = Bus(bus_settings(broker.files, **settings), cell, account, persistent=False)
         made.append(bus)
         return Recorder(bus)
 

@@ -1,4 +1,5 @@
-"""The broker's accounts and ACL (broker/acl): each service writes only below its own name."""
+"""The broker's accounts and ACL (generated from shared/topics.py): each service writes only below its own
+name, and only the kinds of message it publishes."""
 
 import threading
 
@@ -47,18 +48,29 @@ def puback_code(client, topic) -> int:
     return codes[info.mid]
 
 
-def test_service_publishes_its_own_topics_but_not_anothers(broker):
+WRITES = {
+    "cli": [("nocode/v1/cell1/cli/intent", NO_MATCHING_SUBSCRIBERS),
+            ("nocode/v1/cell1/fsm/state", NOT_AUTHORIZED),  # another's name
+            ("nocode/v1/cell2/robot_bridge/command", NOT_AUTHORIZED),
+            ("elsewhere/topic", NOT_AUTHORIZED)],
+    "vision": [("nocode/v1/cell1/vision/fingertip", NO_MATCHING_SUBSCRIBERS),
+               ("nocode/v1/cell1/vision/estop", NO_MATCHING_SUBSCRIBERS),  # anyone may stop the robot
+               ("nocode/v1/cell1/vision/intent", NOT_AUTHORIZED),  # its own name, but not an input
+               ("nocode/v1/cell1/vision/robot_command", NOT_AUTHORIZED),
+               ("nocode/v1/cell1/vision/state", NOT_AUTHORIZED)],
+}
+
+
+@pytest.mark.parametrize("account", WRITES)
+def test_an_account_writes_only_the_kinds_it_publishes_below_its_own_name(broker, account):
     files = broker.files
-    cli, rc = connect(files, "cli", password(files, "cli"))
+    client, rc = connect(files, account, password(files, account))
     assert not rc.is_failure
     try:
-        assert puback_code(cli, "nocode/v1/cell1/cli/intent") == NO_MATCHING_SUBSCRIBERS
-        assert puback_code(cli, "nocode/v1/cell1/fsm/state") == NOT_AUTHORIZED
-        assert puback_code(cli, "nocode/v1/cell2/robot_bridge/command") == NOT_AUTHORIZED
-        assert puback_code(cli, "elsewhere/topic") == NOT_AUTHORIZED
+        assert [(topic, puback_code(client, topic)) for topic, _ in WRITES[account]] == WRITES[account]
     finally:
-        cli.loop_stop()
-        cli.disconnect()
+        client.loop_stop()
+        client.disconnect()
 
 
 @pytest.mark.parametrize("username,secret", [("intruder", "guess"), ("fsm", "wrong password"), (None, None)],

@@ -25,6 +25,18 @@ CASES = {
     "unknown field": (json.dumps({**valid(), "sudo": True}).encode(), "sudo: Extra inputs are not permitted"),
     "confidence out of range": (json.dumps({**valid(), "confidence": 3}).encode(), "confidence"),
     "oversized": (json.dumps({**valid(), "text": "x" * 400_000}).encode(), "exceeds the limit of 262144"),
+    # numbers are what they claim: finite, not booleans, not strings (echoed back they would break the schema)
+    "NaN slot": (json.dumps({**valid(), "command": "set_speed", "slots": {"value": float("nan")}}).encode(),
+                 "finite number"),
+    "Infinity slot": (json.dumps({**valid(), "command": "set_speed", "slots": {"value": float("inf")}}).encode(),
+                      "finite number"),
+    "1e999 slot": (json.dumps({**valid(), "command": "set_speed"})[:-1].encode() + b', "slots": {"value": 1e999}}',
+                   "finite number"),
+    "boolean slot": (json.dumps({**valid(), "command": "set_speed", "slots": {"value": True}}).encode(),
+                     "valid number"),
+    "boolean confidence": (json.dumps({**valid(), "confidence": True}).encode(), "confidence: Input should be"),
+    "string schema version": (json.dumps({**valid(), "header": {**valid()["header"], "schema_version": "1"}}).encode(),
+                              "schema_version: Input should be a valid integer"),
 }
 
 

@@ -14,8 +14,10 @@ def keyboard(command: Command) -> Intent:
     return Intent(command=command, source=IntentSource.keyboard)
 
 
-def test_intent_sent_while_the_broker_is_down_is_delivered(broker, fsm, client):
-    rec = client().watch(topics.FSM_STATE, "fsm").start()
+def test_intent_sent_while_the_broker_is_down_is_delivered(broker, start_service, client):
+    # a command may wait this long here: the test is about delivery, tests/test_command_safety.py about age
+    start_service("fsm", env={"NOCODE_BUS__COMMAND_MAX_AGE_S": "60"})
+    rec = client(command_max_age_s=60).watch(topics.FSM_STATE, "fsm").start()
     rec.bus.publish(topics.INTENT, keyboard(Command.teaching_mode))
     rec.wait_for(FsmState, lambda s: s.mode is Mode.teaching)
 

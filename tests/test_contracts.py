@@ -1,5 +1,7 @@
 """The contracts: message models, topic names, and the AsyncAPI document generated from them."""
 
+import subprocess
+
 import pytest
 import yaml
 from pydantic import ValidationError
@@ -13,6 +15,25 @@ from shared.messages import Header, Intent, IntentSource, Message
 def test_asyncapi_document_is_up_to_date():
     committed = (REPO_ROOT / "docs" / "asyncapi.yaml").read_text()
     assert committed == asyncapi.render(), "docs/asyncapi.yaml is stale: run `make asyncapi`"
+
+
+def test_the_asyncapi_projects_own_parser_accepts_the_document():
+    parser = REPO_ROOT / "tests" / "asyncapi"
+    assert (parser / "node_modules" / "@asyncapi" / "parser").is_dir(), \
+        "the AsyncAPI parser is not installed: run `make setup` (npm ci --prefix tests/asyncapi)"
+    run = subprocess.run(["node", str(parser / "check.mjs"), str(REPO_ROOT / "docs" / "asyncapi.yaml")],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "error" not in run.stdout.split(), run.stdout
+
+
+def test_asyncapi_declares_the_brokers_accounts_on_every_server():
+    doc = yaml.safe_load(asyncapi.render())
+    assert doc["components"]["securitySchemes"]["accounts"]["type"] == "userPassword"
+    assert all(server["security"] for server in doc["servers"].values())
+    expiring = {k for k, op in doc["operations"].items() if "messageExpiryInterval" in op["bindings"]["mqtt"]}
+    assert expiring == {f"publish_{c.kind}" for c in topics.CHANNELS if c.momentary}
+    assert "publish_intent" in expiring and "publish_estop" not in expiring
 
 
 def test_asyncapi_references_resolve_and_cover_every_channel():

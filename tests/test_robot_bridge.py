@@ -28,17 +28,23 @@ def robot(request, broker, client):
     rec = client().watch(topics.ROBOT_STATE, "robot_bridge").watch(topics.ROBOT_RESULT, "robot_bridge") \
         .watch(topics.ERROR, "robot_bridge").start()
     rec.wait_for(RobotState, lambda s: s.connected and s.program_running, timeout_s=20)
-    yield Robot(rec, broker.files, host, sim)
-    bridge.stop()
+    robot = Robot(rec, broker.files, host, sim, bridge)
+    yield robot
+    robot.bridge.stop()
     sim.stop()
 
 
 class Robot:
     """Commands through the project's robot client; the recorder sees everything the bridge says."""
 
-    def __init__(self, rec, files, host, sim):
-        self.rec, self.files, self.host, self.sim = rec, files, host, sim
+    def __init__(self, rec, files, host, sim, bridge):
+        self.rec, self.files, self.host, self.sim, self.bridge = rec, files, host, sim, bridge
         self.client = RobotClient(rec.bus)
+
+    def restart_bridge(self) -> None:
+        self.bridge.stop()
+        self.bridge = ServiceProcess("robot_bridge", self.files, env=self.bridge.env).start()
+        self.bridge.wait_online()
 
     def send(self, action: dict) -> RobotFuture:
         return self.client.send(action)
@@ -141,6 +147,24 @@ def test_emergency_stop_halts_a_move_and_blocks_motion_until_reset(robot):
     assert robot.result(reset, RobotOutcome.done).detail == "protective stop released"
     back = robot.send({"kind": "move_to", "pose": start, "speed_mps": 0.2, "acceleration_mps2": 1.0})
     robot.result(back, RobotOutcome.done)
+
+
+def test_an_emergency_stop_survives_a_restart_of_the_bridge(robot):
+    robot.rec.bus.publish(topics.ESTOP, EmergencyStop(reason="test button")).wait(5)
+    robot.state(lambda s: s.safety is SafetyState.protective_stop)
+    robot.restart_bridge()
+    state = robot.state(lambda s: "test button" in s.detail, timeout_s=20)
+    assert "before the bridge restarted" in state.detail
+    start = state.tcp_pose
+    moved = robot.send({"kind": "move_to", "pose": shifted(start, dz=-0.05), "speed_mps": 0.2,
+                        "acceleration_mps2": 1.0})
+    assert "test button" in robot.result(moved, RobotOutcome.refused).detail
+    reset = robot.send({"kind": "reset_stop"})
+    robot.result(reset, RobotOutcome.done)
+    robot.restart_bridge()  # released: a restart no longer stops anything
+    back = robot.send({"kind": "move_to", "pose": shifted(start, dz=-0.05), "speed_mps": 0.2,
+                       "acceleration_mps2": 1.0})
+    robot.result(back, RobotOutcome.done, timeout_s=20)
 
 
 def test_an_unreachable_pose_is_a_failure_with_the_robot_protectively_stopped(robot):

@@ -83,6 +83,10 @@ class HandEyeService(ModeService):
         elif cmd.command in (Command.stop, Command.home):
             self.abort.set()
 
+    def on_fsm_lost(self) -> None:
+        if self.from_fsm:  # one started from the keyboard (handeye_start) does not depend on the FSM
+            self.abort.set()
+
     def _launch(self, views: int, from_fsm: bool) -> None:
         if self.worker is not None and self.worker.is_alive():
             self._publish(HandEyeResult(ok=False, reason="a calibration is already running"))

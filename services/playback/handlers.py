@@ -239,6 +239,11 @@ class PlaybackService(ModeService):
             waypoints=[Waypoint(pose=w.pose, blend_m=w.blend_m) for w in self.waypoints]), self._on_progress)
         self.motion.add_done_callback(self._finished)
 
+    def on_fsm_lost(self) -> None:
+        if self.motion is not None:
+            self.robot.send(StopMotion(deceleration_mps2=3.0))
+            self._publish(Command.stop, True, "stopping the robot: the main controller went offline")
+
     def _stop(self, command: Command) -> None:
         if self.motion is not None:
             self.robot.send(StopMotion(deceleration_mps2=3.0))

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 from pydantic import BaseModel, Field
 
-from shared.config import ServiceSettings
+from shared.config import REPO_ROOT, RepoPath, ServiceSettings
 
 
 class SafetyLimits(BaseModel):
@@ -30,3 +30,6 @@ class RobotBridgeSettings(ServiceSettings):
     safety: SafetyLimits = Field(default_factory=SafetyLimits)
     state_rate_hz: float = Field(25.0, ge=1, le=125)
     reconnect_s: float = Field(2.0, gt=0, le=60)
+    estop_latch_dir: RepoPath = Field(REPO_ROOT / "build" / "robot_bridge", description=(
+        "Where an emergency stop is kept (<cell>.estop) until reset_stop: a bridge that restarts comes up "
+        "stopped, not ready to move."))

@@ -56,6 +56,11 @@ class RobotBridge:
         self.commands: queue.Queue[RobotCommand] = queue.Queue(maxsize=1000)
         self.estop = threading.Event()
         self.estop_reason = ""
+        self.latch = settings.estop_latch_dir / f"{settings.cell}.estop"
+        if self.latch.exists():  # stopped before a restart: still stopped
+            self.estop_reason = f"{self.latch.read_text().strip()} (before the bridge restarted)"
+            self.estop.set()
+            log.warning("%s", self.estop_reason)
         self.stopping = threading.Event()
         self.connected = False
         self.link: tuple[RobotLink, str] | None = None  # last published connection state
@@ -88,6 +93,13 @@ class RobotBridge:
         log.warning("emergency stop from %s: %s", msg.header.source, msg.reason)
         self.estop_reason = f"emergency stop from {msg.header.source}: {msg.reason}"
         self.estop.set()
+        try:  # kept until reset_stop, written whole (a torn file would still latch: it exists)
+            self.latch.parent.mkdir(parents=True, exist_ok=True)
+            partial = self.latch.with_suffix(".partial")
+            partial.write_text(self.estop_reason + "\n")
+            partial.replace(self.latch)
+        except OSError as exc:  # the stop itself holds; only its survival of a restart is lost
+            log.error("cannot keep the emergency stop in %s: %s", self.latch, exc)
 
     def _result(self, cmd: RobotCommand, outcome: RobotOutcome, detail: str = "", waypoint: int | None = None):
         self.bus.publish(topics.ROBOT_RESULT, RobotResult(command_id=cmd.command_id, kind=cmd.action.kind,
@@ -253,6 +265,7 @@ class RobotBridge:
             self._result(cmd, RobotOutcome.done)
         elif isinstance(a, ResetStop):
             detail = b.reset_stop()
+            self.latch.unlink(missing_ok=True)
             self.estop.clear()
             self.estop_reason = ""
             self.last_state = b.state()

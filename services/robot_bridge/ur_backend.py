@@ -57,12 +57,16 @@ class UrRtdeSession:
             self.dashboard = dashboard_client.DashboardClient(self.host)
             self.dashboard.connect()
             self.receive = rtde_receive.RTDEReceiveInterface(self.host)
-            self.control = rtde_control.RTDEControlInterface(self.host)
             self.io = rtde_io.RTDEIOInterface(self.host)
+            # a protectively stopped controller runs no script, and ur_rtde's control interface cannot start
+            # without one: it is made by reset_stop (a bridge restarted after an emergency stop, for one)
+            if not self.receive.isProtectiveStopped():
+                self.control = rtde_control.RTDEControlInterface(self.host)
         except RuntimeError as exc:
             self._disconnect_all()
             raise BackendUnavailable(f"ur_rtde could not connect to {self.host}: {exc}") from None
-        log.info("connected to the UR controller at %s", self.host)
+        log.info("connected to the UR controller at %s%s", self.host,
+                 "" if self.control else " (protectively stopped: motion waits for reset_stop)")
 
     def close(self) -> None:
         """The control script is stopped on the controller; the worker process then ends without ur_rtde's
@@ -88,7 +92,11 @@ class UrRtdeSession:
         self.receive = self.control = self.io = self.dashboard = None
 
     def _require(self):
-        if self.control is None or not self.control.isConnected() or not self.receive.isConnected():
+        if self.receive is None or not self.receive.isConnected():
+            raise BackendUnavailable(f"the connection to {self.host} is lost")
+        if self.control is None:
+            raise BackendRefused("the robot is protectively stopped: send reset_stop first")
+        if not self.control.isConnected():
             raise BackendUnavailable(f"the connection to {self.host} is lost")
         return self.control
 
@@ -157,6 +165,8 @@ class UrRtdeSession:
         self._ok(self._require().setTcp(list(X_flange_tcp)), "the TCP")
 
     def protective_stop(self) -> None:
+        if self.control is None:  # connected while stopped: it still is
+            return
         self._require().triggerProtectiveStop()
         self.mode = "idle"
 
@@ -166,6 +176,13 @@ class UrRtdeSession:
         self.dashboard.closeSafetyPopup()
         if self.receive.isEmergencyStopped() or self.dashboard.safetystatus() != "Safetystatus: NORMAL":
             raise BackendRefused(f"the robot stays stopped: {self.dashboard.safetystatus()}")
+        if self.control is None:
+            import rtde_control
+
+            try:
+                self.control = rtde_control.RTDEControlInterface(self.host)  # uploads and starts the script
+            except RuntimeError as exc:
+                raise BackendRefused(f"the control program could not be started: {exc}") from None
         control = self._require()
         if not control.isProgramRunning() and not control.reuploadScript():
             raise BackendRefused("the control program could not be restarted")
