@@ -53,12 +53,14 @@ services:
   broker:
     image: eclipse-mosquitto:2.0
     ports:
-      - "1883:1883"   # MQTT for services on other machines
-      - "9001:9001"   # WebSockets for the browser GUI
+      # only TLS leaves the machine (clients verify with build/broker/secrets/tls/ca.crt and set bus.tls);
+      # the services here reach 1883 on the compose network, and nothing publishes the WebSocket listener
+      - "8883:8883"
     volumes:
       - ./build/broker/docker/mosquitto.conf:/mosquitto/config/mosquitto.conf:ro
       - ./build/broker/docker/passwd:/mosquitto/config/passwd:ro
       - ./build/broker/docker/acl:/mosquitto/config/acl:ro
+      - ./build/broker/secrets/tls:/mosquitto/config/tls:ro
       - broker-data:/mosquitto/data
     restart: unless-stopped
 

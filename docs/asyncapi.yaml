@@ -13,6 +13,13 @@ servers:
     security: &id001
     - $ref: '#/components/securitySchemes/accounts'
     description: 'The services'' listener (in Docker: port 1883).'
+  local-tls:
+    host: 127.0.0.1:18832
+    protocol: secure-mqtt
+    protocolVersion: '5'
+    security: *id001
+    description: 'MQTT over TLS, for clients on other machines (in Docker: port 8883, the one published); verify
+      the broker with build/broker/secrets/tls/ca.crt.'
   local-websockets:
     host: 127.0.0.1:18831
     protocol: ws

@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-APT_PACKAGES=(mosquitto mosquitto-clients docker-compose libusb-1.0-0 libportaudio2 espeak-ng flite sox chromium fonts-liberation)
+APT_PACKAGES=(mosquitto mosquitto-clients openssl docker-compose libusb-1.0-0 libportaudio2 espeak-ng flite sox chromium fonts-liberation)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")

@@ -56,6 +56,10 @@ def build() -> dict:
         "servers": {
             "local": {"host": f"{bus.host}:{bus.port}", "protocol": "mqtt", "protocolVersion": "5",
                       "security": security, "description": "The services' listener (in Docker: port 1883)."},
+            "local-tls": {"host": f"{bus.host}:{bus.tls_port}", "protocol": "secure-mqtt", "protocolVersion": "5",
+                          "security": security, "description": (
+                              "MQTT over TLS, for clients on other machines (in Docker: port 8883, the one "
+                              "published); verify the broker with build/broker/secrets/tls/ca.crt.")},
             "local-websockets": {"host": f"{bus.host}:{bus.ws_port}", "protocol": "ws", "security": security,
                                  "description": "The same broker over WebSockets (MQTT 5)."},
         },

@@ -3,7 +3,8 @@
 `python -m shared.broker setup` generates one random password per service account (kept if present),
 the hashed Mosquitto password file, the ACL (from the publishers of each channel in shared/topics.py: an
 account writes only the kinds it publishes, below its own name), and renders broker/mosquitto.conf.in for
-two targets:
+two targets, and a local certificate authority with the broker's TLS certificate (build/broker/secrets/tls/,
+kept if present) for the TLS listener, the one for clients on other machines:
   build/broker/local/   Mosquitto started on this machine (make demo, tests)
   build/broker/docker/  the eclipse-mosquitto container of docker-compose.yml
 Passwords are generated, never committed.
@@ -22,6 +23,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,15 +77,52 @@ def acl(accounts: tuple[str, ...] = SERVICES) -> str:
     return "\n".join(lines) + "\n"
 
 
+def ensure_tls(tls_dir: Path, hosts: tuple[str, ...]) -> None:
+    """A certificate authority of this installation (ca.crt: what clients verify the broker with) and the
+    broker's key and certificate for `hosts` (names or IP addresses), made once with openssl. tls_dir holds
+    what the broker mounts; the authority's key stays beside it, in <tls_dir>-ca/."""
+    if all((tls_dir / name).exists() for name in ("ca.crt", "server.crt", "server.key")):
+        return
+    work = tls_dir.with_name(tls_dir.name + "-ca")
+    for folder in (tls_dir, work):
+        folder.mkdir(parents=True, exist_ok=True)
+    os.chmod(work, 0o700)
+    names = [f"IP:{h}" if h.replace(".", "").isdigit() or ":" in h else f"DNS:{h}" for h in hosts]
+    (work / "server.ext").write_text(f"subjectAltName={','.join(names)}\n")
+
+    def openssl(*args: str) -> None:
+        subprocess.run(["openssl", *args], cwd=work, check=True, capture_output=True)
+
+    key = ("-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1", "-nodes")
+    ca, server, server_key = tls_dir / "ca.crt", tls_dir / "server.crt", tls_dir / "server.key"
+    openssl("req", "-x509", *key, "-days", "3650", "-subj", "/CN=nocode-hrc local CA", "-keyout", "ca.key",
+            "-out", str(ca))
+    openssl("req", *key, "-subj", "/CN=nocode-hrc broker", "-keyout", str(server_key), "-out", "server.csr")
+    openssl("x509", "-req", "-in", "server.csr", "-CA", str(ca), "-CAkey", "ca.key", "-CAcreateserial",
+            "-CAserial", "ca.srl", "-days", "825", "-extfile", "server.ext", "-out", str(server))
+    # the container's broker (the image's mosquitto user) reads the key through the mount: the folder above,
+    # secrets/ (0700), is what keeps it from other users of this machine
+    os.chmod(server_key, 0o644)
+
+
 @dataclass
 class BrokerFiles:
     root: Path
     port: int
     ws_port: int
+    tls_port: int
 
     @property
     def secrets_dir(self) -> Path:
         return self.root / "secrets"
+
+    @property
+    def ca_file(self) -> Path:
+        return self.secrets_dir / "tls" / "ca.crt"
+
+    @property
+    def ports(self) -> tuple[int, int, int]:
+        return self.port, self.ws_port, self.tls_port
 
     @property
     def local_conf(self) -> Path:
@@ -93,19 +132,26 @@ class BrokerFiles:
 OPERATOR = "gui_operator"  # the GUI's login when it serves beyond loopback: a password, not a broker account
 
 
-def setup(root: Path, port: int, ws_port: int, acl_text: str | None = None) -> BrokerFiles:
-    """The broker's files under root; acl_text replaces the generated ACL (tests of a looser broker)."""
+def setup(root: Path, port: int, ws_port: int, tls_port: int, acl_text: str | None = None,
+          tls_from: Path | None = None) -> BrokerFiles:
+    """The broker's files under root; acl_text replaces the generated ACL (tests of a looser broker),
+    tls_from is a folder of TLS files to copy instead of making new ones."""
     ensure_secrets(root / "secrets", (OPERATOR,))
     passwords = ensure_secrets(root / "secrets")
+    tls_dir = root / "secrets" / "tls"
+    if tls_from is not None and not tls_dir.exists():
+        shutil.copytree(tls_from, tls_dir)
+    ensure_tls(tls_dir, ("localhost", "127.0.0.1", "broker", socket.gethostname()))
     passwd = "".join(f"{account}:{hash_password(pw)}\n" for account, pw in passwords.items())
     template = TEMPLATE.read_text()
     targets = {
         # Mosquitto started as root drops to the `mosquitto` user, which cannot read our 0600 files.
         "local": dict(USER_LINE="user root" if os.geteuid() == 0 else "", CONF_DIR=str(root / "local"),
                       ACL_FILE=str(root / "local" / "acl"), DATA_DIR=str(root / "local" / "data"), PORT=str(port),
-                      WS_PORT=str(ws_port), BIND="127.0.0.1"),
+                      WS_PORT=str(ws_port), TLS_PORT=str(tls_port), TLS_DIR=str(tls_dir), BIND="127.0.0.1"),
         "docker": dict(USER_LINE="", CONF_DIR="/mosquitto/config", ACL_FILE="/mosquitto/config/acl",
-                       DATA_DIR="/mosquitto/data", PORT="1883", WS_PORT="9001", BIND=""),
+                       DATA_DIR="/mosquitto/data", PORT="1883", WS_PORT="9001", TLS_PORT="8883",
+                       TLS_DIR="/mosquitto/config/tls", BIND=""),
     }
     for target, values in targets.items():
         folder = root / target
@@ -115,7 +161,7 @@ def setup(root: Path, port: int, ws_port: int, acl_text: str | None = None) -> B
         (folder / "acl").write_text(acl() if acl_text is None else acl_text)
         # the container's broker runs as the image's mosquitto user; the file holds salted hashes only
         os.chmod(folder / "passwd", 0o600 if target == "local" else 0o644)
-    return BrokerFiles(root, port, ws_port)
+    return BrokerFiles(root, port, ws_port, tls_port)
 
 
 def free_port() -> int:
@@ -133,6 +179,19 @@ def die_with_parent() -> None:
         pass
 
 
+_LOOPBACK_TLS: list[Path] = []
+
+
+def _loopback_tls() -> Path:
+    """One certificate authority and broker certificate per process for the brokers on free ports (tests,
+    benchmarks): openssl takes about a second here, and a test starts a broker of its own."""
+    if not _LOOPBACK_TLS:
+        folder = Path(tempfile.mkdtemp(prefix="nocode-tls-")) / "tls"
+        ensure_tls(folder, ("localhost", "127.0.0.1"))
+        _LOOPBACK_TLS.append(folder)
+    return _LOOPBACK_TLS[0]
+
+
 class LocalBroker:
     """A Mosquitto process on loopback with the project's config; for tests, benchmarks and tools."""
 
@@ -143,7 +202,7 @@ class LocalBroker:
 
     @classmethod
     def on_free_ports(cls, root: Path, acl_text: str | None = None) -> LocalBroker:
-        return cls(setup(root, free_port(), free_port(), acl_text))
+        return cls(setup(root, free_port(), free_port(), free_port(), acl_text, _loopback_tls()))
 
     def start(self, timeout_s: float = 10.0) -> LocalBroker:
         exe = shutil.which("mosquitto") or "/usr/sbin/mosquitto"
@@ -156,12 +215,13 @@ class LocalBroker:
         while time.monotonic() < deadline:
             if self.process.poll() is not None:
                 raise RuntimeError(f"mosquitto exited with {self.process.returncode}: {self.log_path.read_text()}")
-            try:
-                socket.create_connection(("127.0.0.1", self.files.port), timeout=0.2).close()
+            try:  # every listener: the WebSocket one opens a few hundred ms after the others
+                for port in self.files.ports:
+                    socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
                 return self
             except OSError:
                 time.sleep(0.05)
-        raise RuntimeError(f"mosquitto did not listen on port {self.files.port} within {timeout_s} s")
+        raise RuntimeError(f"mosquitto did not listen on ports {self.files.ports} within {timeout_s} s")
 
     def stop(self) -> None:
         if self.process and self.process.poll() is None:
@@ -181,7 +241,7 @@ class LocalBroker:
 
 
 class BrokerSettings(ServiceSettings):
-    """The local broker listens where the services look for it: bus.port and bus.ws_port."""
+    """The local broker listens where the services look for it: bus.port, bus.ws_port and bus.tls_port."""
 
     service = "broker"
 
@@ -197,9 +257,10 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"broker: {exc}", file=sys.stderr)
         return 2
-    files = setup(args.dir, bus.port, bus.ws_port)
+    files = setup(args.dir, bus.port, bus.ws_port, bus.tls_port)
     if args.action == "setup":
-        print(f"broker: accounts and config in {args.dir} (local: mqtt {bus.port}, websockets {bus.ws_port})")
+        print(f"broker: accounts and config in {args.dir} (local: mqtt {bus.port}, websockets {bus.ws_port}, "
+              f"TLS {bus.tls_port})")
         return 0
     exe = shutil.which("mosquitto") or "/usr/sbin/mosquitto"
     os.execv(exe, [exe, "-c", str(files.local_conf)])  # `run`: become the broker (for the process supervisor)

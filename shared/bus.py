@@ -40,7 +40,7 @@ from paho.mqtt.subscribeoptions import SubscribeOptions
 from pydantic import ValidationError
 
 from shared import topics
-from shared.config import BusSettings
+from shared.config import BusSettings, ConfigError
 from shared.messages import Availability, ErrorReport, Header, Message, ServiceStatus
 
 log = logging.getLogger(__name__)
@@ -107,6 +107,11 @@ class Bus:
         client_id = f"nocode-{cell}-{service}" if persistent else f"nocode-{cell}-{service}-{uuid.uuid4().hex[:8]}"
         self._client = mqtt.Client(CallbackAPIVersion.VERSION2, client_id=client_id, protocol=mqtt.MQTTv5)
         self._client.username_pw_set(self.account, settings.password_for(self.account))
+        self._port = settings.tls_port if settings.tls else settings.port
+        if settings.tls:
+            if not settings.ca_file.is_file():
+                raise ConfigError(f"bus.ca_file: {settings.ca_file} not found (make broker-setup writes it)")
+            self._client.tls_set(ca_certs=str(settings.ca_file))
         self._client.reconnect_delay_set(settings.reconnect_min_s, settings.reconnect_max_s)
         self._client.will_set(self._status_topic, self._encode(ServiceStatus(
             service=service, availability=Availability.offline, detail="connection lost")), qos=1, retain=True)
@@ -123,12 +128,12 @@ class Bus:
         """Connect in the background; with wait_s, fail if the broker has not accepted us by then."""
         props = Properties(PacketTypes.CONNECT)
         props.SessionExpiryInterval = self.settings.session_expiry_s if self._persistent else 0
-        self._client.connect_async(self.settings.host, self.settings.port, self.settings.keepalive_s,
+        self._client.connect_async(self.settings.host, self._port, self.settings.keepalive_s,
                                    clean_start=not self._persistent, properties=props)
         self._client.loop_start()
         if wait_s is not None and not self.wait_connected(wait_s):
             self.close(publish_offline=False)
-            raise BusError(f"{self.service}: broker at {self.settings.host}:{self.settings.port} did not accept "
+            raise BusError(f"{self.service}: broker at {self.settings.host}:{self._port} did not accept "
                            f"account {self.account!r} within {wait_s:.0f} s")
 
     def wait_connected(self, timeout_s: float) -> bool:
@@ -294,10 +299,10 @@ class Bus:
     def _on_connect(self, client, userdata, flags, reason_code, properties) -> None:
         if reason_code.is_failure:
             log.error("%s: broker %s:%s refused the connection: %s", self.service, self.settings.host,
-                      self.settings.port, reason_code)
+                      self._port, reason_code)
             return
         log.info("%s: connected to %s:%s (session present: %s)", self.service, self.settings.host,
-                 self.settings.port, flags.session_present)
+                 self._port, flags.session_present)
         for sub in self._subscriptions:
             client.subscribe(sub.pattern, options=self._options(sub.channel))
         status = self._encode(ServiceStatus(service=self.service, availability=Availability.online))
@@ -316,7 +321,7 @@ class Bus:
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
     def _on_connect_fail(self, client, userdata) -> None:
-        log.warning("%s: broker %s:%s unreachable; retrying", self.service, self.settings.host, self.settings.port)
+        log.warning("%s: broker %s:%s unreachable; retrying", self.service, self.settings.host, self._port)
 
     def _on_disconnect(self, client, userdata, flags, reason_code, properties) -> None:
         was_connected = self._connected.is_set()

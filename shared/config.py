@@ -34,7 +34,12 @@ class ConfigError(RuntimeError):
 class BusSettings(BaseModel):
     host: str = "127.0.0.1"
     port: int = Field(18830, ge=1, le=65535)
-    ws_port: int = Field(18831, ge=1, le=65535, description="WebSocket listener for the browser GUI.")
+    ws_port: int = Field(18831, ge=1, le=65535, description="WebSocket listener (browser-side clients).")
+    tls: bool = Field(False, description="Connect to tls_port over TLS, verifying the broker with ca_file (a "
+                                         "service on another machine than the broker).")
+    tls_port: int = Field(18832, ge=1, le=65535, description="The broker's TLS listener.")
+    ca_file: RepoPath = Field(REPO_ROOT / "build" / "broker" / "secrets" / "tls" / "ca.crt",
+                              description="The certificate authority that signed the broker's certificate.")
     keepalive_s: int = Field(15, ge=5, le=3600)
     reconnect_min_s: int = Field(1, ge=1)
     reconnect_max_s: int = Field(10, ge=1)

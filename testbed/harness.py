@@ -19,12 +19,14 @@ from shared.messages import Availability, ServiceStatus
 def bus_env(files: BrokerFiles, cell: str = "cell1") -> dict[str, str]:
     """Environment that points a service process at this broker."""
     return {"NOCODE_BUS__PORT": str(files.port), "NOCODE_BUS__WS_PORT": str(files.ws_port),
+            "NOCODE_BUS__TLS_PORT": str(files.tls_port), "NOCODE_BUS__CA_FILE": str(files.ca_file),
             "NOCODE_BUS__SECRETS_DIR": str(files.secrets_dir), "NOCODE_CELL": cell,
             "NOCODE_BUS__RECONNECT_MAX_S": "2"}
 
 
 def bus_settings(files: BrokerFiles, **overrides) -> BusSettings:
-    return BusSettings(port=files.port, ws_port=files.ws_port, secrets_dir=files.secrets_dir,
+    return BusSettings(port=files.port, ws_port=files.ws_port, tls_port=files.tls_port, ca_file=files.ca_file,
+                       secrets_dir=files.secrets_dir,
                        reconnect_max_s=2, **overrides)
 
 

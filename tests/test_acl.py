@@ -1,11 +1,19 @@
 """The broker's accounts and ACL (generated from shared/topics.py): each service writes only below its own
 name, and only the kinds of message it publishes."""
 
+import socket
+import ssl
+import subprocess
 import threading
 
 import paho.mqtt.client as mqtt
 import pytest
 from paho.mqtt.enums import CallbackAPIVersion
+
+from shared import topics
+from shared.broker import ensure_tls
+from shared.commands import Command
+from shared.messages import Intent, IntentResult, IntentSource, Outcome
 
 NOT_AUTHORIZED = 135
 NO_MATCHING_SUBSCRIBERS = 16  # a success code: accepted, nobody listening
@@ -88,3 +96,42 @@ def test_passwords_are_generated_per_account_and_not_in_the_repo(broker):
     assert len(cli) >= 24 and cli != fsm
     passwd = (files.root / "local" / "passwd").read_text()
     assert "cli:$7$" in passwd and cli not in passwd, "the broker's file holds hashes only"
+
+
+def this_machines_other_addresses() -> list[str]:
+    """The addresses of this machine's interfaces other than loopback (IPv4 and IPv6)."""
+    out = subprocess.run(["hostname", "-I"], capture_output=True, text=True, check=False).stdout.split()
+    return [a for a in out if a not in ("127.0.0.1", "::1")] + ["::1"]
+
+
+def test_both_listeners_answer_on_loopback_only(broker):
+    """The WebSocket listener was seen on every interface (Mosquitto 2.0.11): it now binds its address."""
+    others = this_machines_other_addresses()
+    for port in (broker.files.port, broker.files.ws_port):
+        socket.create_connection(("127.0.0.1", port), timeout=2).close()
+        for address in others:
+            with pytest.raises(OSError):
+                socket.create_connection((address, port), timeout=2).close()
+
+
+def test_a_service_talks_over_tls_verified_by_the_installations_authority(broker, start_service, client):
+    start_service("fsm", env={"NOCODE_BUS__TLS": "true"})  # the FSM reaches the broker on its TLS port only
+    keyboard = client(tls=True).watch(topics.FSM_RESULT, "fsm").start()
+    sent = keyboard.bus.publish(topics.INTENT, Intent(command=Command.help, source=IntentSource.keyboard))
+    assert keyboard.wait_for(IntentResult, lambda r: r.intent.header.seq == sent.seq).outcome is Outcome.help
+
+
+def test_the_tls_listener_refuses_plain_mqtt_and_a_broker_certificate_from_another_authority(broker, tmp_path):
+    files = broker.files
+    plain = mqtt.Client(CallbackAPIVersion.VERSION2, protocol=mqtt.MQTTv5)
+    plain.username_pw_set("cli", password(files, "cli"))
+    acks = []
+    plain.on_connect = lambda *args: acks.append(args)
+    plain.connect("127.0.0.1", files.tls_port)
+    codes = [plain.loop(timeout=1) for _ in range(3)]  # the broker wants a TLS handshake: it drops the line
+    assert mqtt.MQTT_ERR_CONN_LOST in codes and not acks, codes
+    ensure_tls(tmp_path / "other", ("127.0.0.1",))
+    impostor_check = mqtt.Client(CallbackAPIVersion.VERSION2, protocol=mqtt.MQTTv5)
+    impostor_check.tls_set(ca_certs=str(tmp_path / "other" / "ca.crt"))
+    with pytest.raises(ssl.SSLCertVerificationError):
+        impostor_check.connect("127.0.0.1", files.tls_port)

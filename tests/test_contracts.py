@@ -31,6 +31,7 @@ def test_asyncapi_declares_the_brokers_accounts_on_every_server():
     doc = yaml.safe_load(asyncapi.render())
     assert doc["components"]["securitySchemes"]["accounts"]["type"] == "userPassword"
     assert all(server["security"] for server in doc["servers"].values())
+    assert {s["protocol"] for s in doc["servers"].values()} == {"mqtt", "secure-mqtt", "ws"}
     expiring = {k for k, op in doc["operations"].items() if "messageExpiryInterval" in op["bindings"]["mqtt"]}
     assert expiring == {f"publish_{c.kind}" for c in topics.CHANNELS if c.momentary}
     assert "publish_intent" in expiring and "publish_estop" not in expiring

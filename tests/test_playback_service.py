@@ -107,6 +107,18 @@ def test_stop_halts_the_robot_at_once(cell):
     assert np.linalg.norm(rec.wait_for(RobotState).tcp_speed[:3]) < 1e-6
 
 
+def test_the_robot_stops_when_the_fsm_dies_during_play(cell, fsm):
+    keyboard, rec, _ = cell
+    keyboard.say("playback mode")
+    keyboard.say("set speed 20")
+    keyboard.say("play")
+    progress(rec, lambda p: p.waypoint is not None and p.waypoint >= 1, timeout_s=30)
+    fsm.process.kill()  # no goodbye: the broker publishes its last will
+    progress(rec, lambda p: "main controller went offline" in p.feedback)
+    rec.clear()
+    rec.wait_for(RobotState, lambda s: np.linalg.norm(s.tcp_speed[:3]) < 1e-6 and not s.moving, timeout_s=5)
+
+
 def test_play_without_a_robot_calibration_is_refused_with_the_way_out(cell):
     keyboard, rec, calibration = cell
     calibration.unlink()

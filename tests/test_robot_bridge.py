@@ -11,7 +11,16 @@ import numpy as np
 import pytest
 
 from shared import topics
-from shared.messages import EmergencyStop, ErrorReport, RobotOutcome, RobotResult, RobotState, SafetyState
+from shared.messages import (
+    Availability,
+    EmergencyStop,
+    ErrorReport,
+    RobotOutcome,
+    RobotResult,
+    RobotState,
+    SafetyState,
+    ServiceStatus,
+)
 from shared.robot_client import RobotClient, RobotFuture
 from testbed.harness import ServiceProcess
 from tests.robot_support import start_sim
@@ -147,6 +156,19 @@ def test_emergency_stop_halts_a_move_and_blocks_motion_until_reset(robot):
     assert robot.result(reset, RobotOutcome.done).detail == "protective stop released"
     back = robot.send({"kind": "move_to", "pose": start, "speed_mps": 0.2, "acceleration_mps2": 1.0})
     robot.result(back, RobotOutcome.done)
+
+
+def test_a_move_stops_when_the_fsm_goes_offline(robot, client):
+    fsm = client(account="fsm").start()  # the FSM's status as the broker keeps it: online, then its last will
+    fsm.bus.publish(topics.STATUS, ServiceStatus(service="fsm", availability=Availability.online)).wait(5)
+    start = robot.state().tcp_pose
+    cid = robot.send({"kind": "move_to", "pose": shifted(start, dz=-0.3), "speed_mps": 0.1,
+                      "acceleration_mps2": 1.0})
+    robot.result(cid, RobotOutcome.accepted)
+    fsm.bus.publish(topics.STATUS, ServiceStatus(service="fsm", availability=Availability.offline,
+                                                 detail="connection lost")).wait(5)
+    assert "main controller (fsm) went offline" in robot.result(cid, RobotOutcome.stopped).detail
+    robot.state(lambda s: not s.moving and np.linalg.norm(s.tcp_speed[:3]) < 1e-6)
 
 
 def test_an_emergency_stop_survives_a_restart_of_the_bridge(robot):

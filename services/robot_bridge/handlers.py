@@ -19,6 +19,7 @@ from shared import topics
 from shared.bus import Bus
 from shared.config import ConfigError
 from shared.messages import (
+    Availability,
     EmergencyStop,
     Jog,
     JogJoint,
@@ -33,6 +34,7 @@ from shared.messages import (
     RobotResult,
     RobotState,
     SafetyState,
+    ServiceStatus,
     ServoTo,
     SetSpeedFraction,
     SetTcp,
@@ -73,6 +75,9 @@ class RobotBridge:
         self.thread = threading.Thread(target=self._run, daemon=True, name="robot-bridge")
         bus.subscribe(topics.ROBOT_COMMAND, self._on_command)
         bus.subscribe(topics.ESTOP, self._on_estop)
+        self.fsm_online = False
+        self.fsm_lost = threading.Event()  # the main controller died: what it set moving stops
+        bus.subscribe(topics.STATUS, self._on_fsm_status, publisher="fsm")
 
     def start(self) -> None:
         self.thread.start()
@@ -101,6 +106,13 @@ class RobotBridge:
         except OSError as exc:  # the stop itself holds; only its survival of a restart is lost
             log.error("cannot keep the emergency stop in %s: %s", self.latch, exc)
 
+    def _on_fsm_status(self, msg: ServiceStatus, _topic: str) -> None:
+        online = msg.availability is Availability.online
+        if self.fsm_online and not online:
+            log.warning("the FSM went offline (%s): stopping any motion", msg.detail)
+            self.fsm_lost.set()
+        self.fsm_online = online
+
     def _result(self, cmd: RobotCommand, outcome: RobotOutcome, detail: str = "", waypoint: int | None = None):
         self.bus.publish(topics.ROBOT_RESULT, RobotResult(command_id=cmd.command_id, kind=cmd.action.kind,
                                                           outcome=outcome, detail=detail, waypoint=waypoint))
@@ -117,6 +129,11 @@ class RobotBridge:
             try:
                 if self.estop.is_set():
                     self._emergency_stop()
+                if self.fsm_lost.is_set():
+                    self.fsm_lost.clear()
+                    if self.active is not None or self.stream_kind is not None:
+                        self._stop_motion(self.settings.safety.max_acceleration_mps2,
+                                          "the main controller (fsm) went offline")
                 self._drain_commands(timeout=min(period, self.settings.safety.watchdog_s / 4))
                 now = time.monotonic()
                 self._watch(now)
