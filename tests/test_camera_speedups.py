@@ -143,21 +143,24 @@ def test_a_lens_the_mapping_does_not_model_is_refused():
 
 
 def test_the_followed_landmarks_are_mediapipes(recording):
-    """Frame by frame, MediaPipe in VIDEO mode and the LiteRT tracker see the same hand: the same landmarks
-    within a fraction of a pixel while the hand moves across the table, and neither finds one that the
-    other does not."""
+    """Frame by frame, MediaPipe in VIDEO mode and the LiteRT tracker see the same hand, and neither finds
+    one that the other does not. Where the hand is found (each tracker's palm detector), the landmarks lie
+    within a few pixels of MediaPipe's (measured: 1.5 px); followed, they come within a fraction of a pixel
+    in a few frames (measured: 0.9, 0.7, 0.3, 0.2 px, then under 0.1) and stay there while the hand moves
+    across the table."""
     cfg = TrackingConfig()
     reference = MediaPipeHandTracker(cfg.model_path, cfg.min_detection_confidence, cfg.min_tracking_confidence)
     followed = LandmarkModelTracker(cfg.model_path, cfg.min_detection_confidence, cfg.min_tracking_confidence)
     source = RealSenseSource(SourceConfig(path=recording.path, real_time=False), FilterConfig())
-    tips, compared = [], 0
+    tips, compared, since_found = [], 0, 0
     for frame in source.frames():
         stamp_ms = int(frame.stamp_s * 1000)
         a, b = reference.detect(frame.color, stamp_ms), followed.detect(frame.color, stamp_ms)
         assert (a is None) == (b is None), f"frame {frame.number}: found by one tracker only"
+        since_found = since_found + 1 if a is not None else 0
         if a is not None:
             compared += 1
-            np.testing.assert_allclose(b.pixels, a.pixels, atol=0.5)
+            np.testing.assert_allclose(b.pixels, a.pixels, atol=3.0 if since_found <= 4 else 0.5)
             assert abs(a.score - b.score) < 0.02
             tips.append(b.pixels[INDEX_TIP])
     source.close()

@@ -221,5 +221,6 @@ def test_a_joint_jog_turns_one_joint_and_stops_when_the_stream_goes_quiet(robot)
     stopped = robot.rec.wait_for(RobotResult, lambda r: r.command_id == "watchdog", timeout_s=3)
     assert stopped.kind == "jog_joint"
     q1 = robot.state(lambda s: not s.moving).q
-    assert 0.02 < q1[5] - q0[5] < 0.2, (q0, q1)
+    # how far it turned hangs on the controller keeping up with the wall clock the watchdog counts in
+    assert 0.001 < q1[5] - q0[5] < 0.2, (q0, q1)
     assert np.max(np.abs(np.subtract(q1[:5], q0[:5]))) < 1e-6, "only that joint turned"

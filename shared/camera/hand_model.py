@@ -21,10 +21,11 @@ WHEEL = "mediapipe==0.10.21"
 DEFAULT_PATH = REPO_ROOT / "build" / "models" / "hand_landmarker.task"
 # the landmark models in the bundle, by `tracking.landmark_model`; MediaPipe reads the first, ignores the other
 LANDMARK_MODELS = {"full": "hand_landmarks_detector.tflite", "lite": "hand_landmarks_detector_lite.tflite"}
+PALM_MODEL = "hand_detector.tflite"
 # member in the wheel → (name in the .task bundle, sha256 of the model)
 MEMBERS = {
     "mediapipe/modules/palm_detection/palm_detection_full.tflite":
-        ("hand_detector.tflite", "1b14e9422c6ad006cde6581a46c8b90dd573c07ab7f3934b5589e7cea3f89a54"),
+        (PALM_MODEL, "1b14e9422c6ad006cde6581a46c8b90dd573c07ab7f3934b5589e7cea3f89a54"),
     "mediapipe/modules/hand_landmark/hand_landmark_full.tflite":
         (LANDMARK_MODELS["full"], "11c272b891e1a99ab034208e23937a8008388cf11ed2a9d776ed3d01d0ba00e3"),
     "mediapipe/modules/hand_landmark/hand_landmark_lite.tflite":

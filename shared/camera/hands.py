@@ -1,5 +1,5 @@
-"""Hand trackers behind one small interface: MediaPipe's Tasks HandLandmarker, and its landmark model followed
-frame to frame on LiteRT (the default)."""
+"""Hand trackers behind one small interface: MediaPipe's Tasks HandLandmarker, and its two models (palm
+detector, landmarks) run on LiteRT the way its VIDEO mode runs them (the default)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 
 from shared.camera.config import TrackingConfig
-from shared.camera.hand_model import LANDMARK_MODELS
+from shared.camera.hand_model import LANDMARK_MODELS, PALM_MODEL
 
 INDEX_PIP, INDEX_DIP, INDEX_TIP = 6, 7, 8
 PALM = (0, 5, 9, 13, 17)  # wrist and the finger bases: their mean is the palm centre
@@ -90,30 +90,101 @@ class MediaPipeHandTracker:
         self._landmarker.close()
 
 
-class LandmarkModelTracker:
-    """MediaPipe's landmark model run on LiteRT, on the rectangle the last frame's landmarks give, as MediaPipe's
-    VIDEO mode does; MediaPipe (palm detector, then landmarks) finds the hand when there is none to follow.
-    Why: MediaPipe runs the model on one core with its graph around it, 18-26 ms a frame on this 2-core
-    machine; here it runs on `threads` cores in 9-13 ms, and its landmarks are MediaPipe's within 0.06 px
-    (p95, measured on the demo recording)."""
+def palm_anchors() -> np.ndarray:
+    """The palm detector's 2016 anchor centres (x, y in [0, 1]), in its output order: MediaPipe's SSD anchors
+    for a 192 px input, strides 8, 16, 16, 16, two anchors a cell per layer (layers of one stride share a
+    grid), fixed size (1 x 1)."""
+    anchors = []
+    for stride, per_cell in ((8, 2), (16, 6)):
+        side = 192 // stride
+        y, x = np.mgrid[0:side, 0:side]
+        centres = np.column_stack([(x.ravel() + 0.5) / side, (y.ravel() + 0.5) / side])
+        anchors.append(np.repeat(centres, per_cell, axis=0))
+    return np.concatenate(anchors)
 
-    SIZE = 224  # the model's input, px (both models)
+
+class PalmDetector:
+    """MediaPipe's palm detector (the bundle's hand_detector.tflite) on LiteRT, decoded as MediaPipe does:
+    boxes and seven keypoints relative to the anchors, sigmoid scores, overlapping detections averaged by
+    score (weighted non-maximum suppression). Why: MediaPipe's graph takes 40-60 ms to find a hand on this
+    2-core machine, where this model alone takes ~10 ms."""
+
+    SIZE = 192
+    NMS_IOU = 0.3
+
+    def __init__(self, content: bytes, threads: int, min_score: float):
+        from ai_edge_litert.interpreter import Interpreter
+
+        self._model = Interpreter(model_content=content, num_threads=threads)
+        self._model.allocate_tensors()
+        self._input = self._model.get_input_details()[0]["index"]
+        outputs = {d["name"]: d["index"] for d in self._model.get_output_details()}
+        self._boxes, self._scores = outputs["Identity"], outputs["Identity_1"]
+        self._anchors = palm_anchors()
+        self.min_score = min_score
+
+    def detect(self, square: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """The most confident palm in a square RGB image: its box (cx, cy, w, h) and keypoints (7 x 2), both
+        as fractions of the image, and its score; None below min_score."""
+        small = cv2.resize(square, (self.SIZE, self.SIZE), interpolation=cv2.INTER_AREA)
+        np.multiply(small, np.float32(1 / 255), out=self._model.tensor(self._input)()[0])  # no reference kept
+        self._model.invoke()
+        scores = 1 / (1 + np.exp(-np.clip(self._model.get_tensor(self._scores)[0, :, 0], -100, 100)))
+        found = np.nonzero(scores >= self.min_score)[0]
+        if found.size == 0:
+            return None
+        raw = self._model.get_tensor(self._boxes)[0, found] / self.SIZE
+        anchors = np.tile(self._anchors[found], 9)  # offsets of the box centre, (not of w, h), of 7 keypoints
+        anchors[:, 2:4] = 0
+        decoded, scores = raw + anchors, scores[found]
+        best = int(np.argmax(scores))
+        overlapping = _iou(decoded[:, :4], decoded[best, :4]) > self.NMS_IOU
+        weights = scores[overlapping] / scores[overlapping].sum()
+        merged = weights @ decoded[overlapping]
+        return merged[:4], merged[4:].reshape(7, 2), float(scores[best])
+
+
+def _iou(boxes: np.ndarray, box: np.ndarray) -> np.ndarray:
+    """Intersection over union of (cx, cy, w, h) boxes with one box."""
+    lo = np.maximum(boxes[:, :2] - boxes[:, 2:] / 2, box[:2] - box[2:] / 2)
+    hi = np.minimum(boxes[:, :2] + boxes[:, 2:] / 2, box[:2] + box[2:] / 2)
+    inter = np.prod(np.clip(hi - lo, 0, None), axis=1)
+    return inter / (np.prod(boxes[:, 2:], axis=1) + np.prod(box[2:]) - inter)
+
+
+class LandmarkModelTracker:
+    """MediaPipe's hand models run on LiteRT as MediaPipe's VIDEO mode runs them: the palm detector finds a
+    hand in the region of interest when there is none to follow, the landmark model then follows it on the
+    rectangle the last frame's landmarks give. Why: MediaPipe runs the landmark model on one core with its
+    graph around it, 18-26 ms a frame on this 2-core machine, and takes 40-60 ms to find a hand; here the
+    landmark model takes 9-13 ms on `threads` cores, and its landmarks are MediaPipe's within 0.06 px (p95,
+    measured on the demo recording)."""
+
+    SIZE = 224  # the landmark model's input, px (both models)
     RECT_LANDMARKS = (0, 1, 2, 3, 5, 6, 9, 10, 13, 14, 17, 18)  # the palm and the finger bases frame the hand
     RECT_SCALE, RECT_SHIFT_Y = 2.0, -0.1  # the hand's box doubled, moved a tenth toward the fingers
+    PALM_SCALE, PALM_SHIFT_Y = 2.6, -0.5  # the palm's box to the whole hand's (MediaPipe's hand detector graph)
 
     def __init__(self, model_path: Path, min_detection: float = 0.5, min_tracking: float = 0.5,
                  roi: tuple[float, float, float, float] | None = None, threads: int = 2, model: str = "full"):
-        self._finder = MediaPipeHandTracker(model_path, min_detection, min_tracking, roi, video=False)
+        if not Path(model_path).is_file():
+            raise TrackerError(f"hand model {model_path} not found: run `make setup` "
+                               "(python -m shared.camera.hand_model) or point tracking.model_path at a "
+                               "hand_landmarker.task")
         from ai_edge_litert.interpreter import Interpreter
 
         try:
             with zipfile.ZipFile(model_path) as bundle:
-                content = bundle.read(LANDMARK_MODELS[model])
-            self._model = Interpreter(model_content=content, num_threads=threads)
-        except KeyError:
-            raise TrackerError(f"{model_path} has no {LANDMARK_MODELS[model]}: run `make setup`") from None
+                missing = {LANDMARK_MODELS[model], PALM_MODEL} - set(bundle.namelist())
+                if missing:
+                    raise TrackerError(f"{model_path} has no {', '.join(sorted(missing))}: run `make setup`")
+                landmarks, palm = bundle.read(LANDMARK_MODELS[model]), bundle.read(PALM_MODEL)
+            self._model = Interpreter(model_content=landmarks, num_threads=threads)
+            self._palm = PalmDetector(palm, threads, min_detection)
+        except TrackerError:
+            raise
         except (zipfile.BadZipFile, ValueError, RuntimeError) as exc:
-            raise TrackerError(f"cannot load the landmark model from {model_path}: {exc}") from None
+            raise TrackerError(f"cannot load the hand models from {model_path}: {exc}") from None
         self._model.allocate_tensors()
         self._input = self._model.get_input_details()[0]["index"]
         outputs = {d["name"]: d["index"] for d in self._model.get_output_details()}
@@ -121,18 +192,37 @@ class LandmarkModelTracker:
         self._landmarks, self._presence, self._handedness = outputs["Identity"], outputs["Identity_1"], \
             outputs["Identity_2"]
         self.min_tracking = min_tracking
+        self.roi = roi
         self._followed: np.ndarray | None = None  # last frame's landmarks, px
 
     def detect(self, rgb: np.ndarray, stamp_ms: int) -> HandLandmarks | None:
         if self._followed is None:
-            hand = self._finder.detect(rgb, stamp_ms)
+            hand = self._find(rgb)
         else:
-            hand = self._follow(rgb, self._followed)
+            height, width = rgb.shape[:2]
+            hand = self._hand_in(rgb, self._rect(self._followed), (0, 0, width, height))
         self._followed = hand.pixels if hand is not None else None
         return hand
 
-    def _follow(self, rgb: np.ndarray, previous: np.ndarray) -> HandLandmarks | None:
-        tensor_to_image = self._rect(previous)
+    def _find(self, rgb: np.ndarray) -> HandLandmarks | None:
+        """A hand in the region of interest: the palm, the hand's rectangle from it, its landmarks there."""
+        x0, y0, x1, y1 = region_of_interest(self.roi, rgb.shape)
+        side = max(x1 - x0, y1 - y0)
+        square = rgb[y0:y1, x0:x1]
+        if square.shape[0] != square.shape[1]:  # padded at the bottom or right, as MediaPipe does
+            square = cv2.copyMakeBorder(square, 0, side - square.shape[0], 0, side - square.shape[1],
+                                        cv2.BORDER_CONSTANT, value=0)
+        palm = self._palm.detect(square)
+        if palm is None:
+            return None
+        box, keypoints, _ = palm
+        box, keypoints = box * side, keypoints * side  # px of the square
+        angle = np.pi / 2 - np.arctan2(keypoints[0, 1] - keypoints[2, 1], keypoints[2, 0] - keypoints[0, 0])
+        turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        centre = box[:2] + turn @ [0.0, self.PALM_SHIFT_Y * box[3]] + [x0, y0]
+        return self._hand_in(rgb, self._affine(centre, turn, max(box[2], box[3]) * self.PALM_SCALE), (x0, y0, x1, y1))
+
+    def _hand_in(self, rgb: np.ndarray, tensor_to_image: np.ndarray, view: tuple[int, ...]) -> HandLandmarks | None:
         crop = cv2.warpAffine(rgb, tensor_to_image, (self.SIZE, self.SIZE),
                               flags=cv2.WARP_INVERSE_MAP | cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
         np.multiply(crop, np.float32(1 / 255), out=self._model.tensor(self._input)()[0])  # in place: no copy
@@ -141,9 +231,7 @@ class LandmarkModelTracker:
             return None
         points = self._model.get_tensor(self._landmarks).reshape(21, 3)[:, :2]
         right = float(self._model.get_tensor(self._handedness)[0, 0])
-        height, width = rgb.shape[:2]
-        return HandLandmarks(points @ tensor_to_image[:, :2].T + tensor_to_image[:, 2], max(right, 1 - right),
-                             (0, 0, width, height))
+        return HandLandmarks(points @ tensor_to_image[:, :2].T + tensor_to_image[:, 2], max(right, 1 - right), view)
 
     def _rect(self, pixels: np.ndarray) -> np.ndarray:
         """The affine map from the model's input pixels to the image: a square around the hand, turned so the
@@ -158,11 +246,15 @@ class LandmarkModelTracker:
         low, high = in_rect.min(axis=0), in_rect.max(axis=0)
         size = high - low
         centre = middle + turn @ ((low + high) / 2 + [0.0, self.RECT_SHIFT_Y * size[1]])
-        scale = turn * (size.max() * self.RECT_SCALE / self.SIZE)
+        return self._affine(centre, turn, size.max() * self.RECT_SCALE)
+
+    def _affine(self, centre: np.ndarray, turn: np.ndarray, side_px: float) -> np.ndarray:
+        """Model input px → image px for a square of side_px around centre, turned by `turn`."""
+        scale = turn * (side_px / self.SIZE)
         return np.hstack([scale, (centre - scale @ [self.SIZE / 2, self.SIZE / 2])[:, None]])
 
     def close(self) -> None:
-        self._finder.close()
+        pass
 
 
 def hand_tracker(cfg: TrackingConfig) -> HandTracker:
