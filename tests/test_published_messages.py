@@ -15,7 +15,21 @@ from paho.mqtt.enums import CallbackAPIVersion
 from shared import topics
 from shared.commands import Command, Mode
 from shared.config import REPO_ROOT
-from shared.messages import ErrorReport, FsmState, Intent, IntentResult, IntentSource
+from shared.messages import (
+    ErrorReport,
+    FingertipPose,
+    FsmState,
+    Intent,
+    IntentResult,
+    IntentSource,
+    RobotOutcome,
+    RobotState,
+    SimulatorStatus,
+    TrackingState,
+)
+from shared.robot_client import RobotClient
+from testbed.harness import ServiceProcess
+from tests.robot_support import start_sim
 
 
 def validators() -> dict[str, jsonschema.protocols.Validator]:
@@ -30,16 +44,45 @@ def validators() -> dict[str, jsonschema.protocols.Validator]:
     return out
 
 
+class Wire:
+    """Every message published in a cell, as bytes, from the broker (a raw client with the cli account)."""
+
+    def __init__(self, files):
+        self.seen: list[tuple[str, bytes]] = []
+        self._lock = threading.Lock()
+        self._client = mqtt.Client(CallbackAPIVersion.VERSION2, protocol=mqtt.MQTTv5)
+        self._client.username_pw_set("cli", (files.secrets_dir / "cli.password").read_text().strip())
+        self._client.on_message = self._keep
+        self._client.on_connect = lambda c, u, f, rc, p: c.subscribe(f"{topics.ROOT}/cell1/#", qos=1)
+        self._client.connect("127.0.0.1", files.port)
+        self._client.loop_start()
+
+    def _keep(self, client, userdata, msg) -> None:
+        with self._lock:
+            self.seen.append((msg.topic, msg.payload))
+
+    def close(self) -> None:
+        self._client.loop_stop()
+        self._client.disconnect()
+
+    def check(self, skip=("intent",)) -> set[str]:
+        """The kinds seen; fails listing the messages that do not validate (kinds in `skip` are the test's)."""
+        check, kinds, problems = validators(), set(), []
+        with self._lock:
+            messages = list(self.seen)
+        for topic, payload in messages:
+            kind = topic.rsplit("/", 1)[1]
+            if kind in skip:
+                continue
+            kinds.add(kind)
+            problems += [f"{topic}: {e.message}" for e in check[kind].iter_errors(json.loads(payload))]
+        assert not problems, "\n".join(problems[:20])
+        return kinds
+
+
 def test_every_message_of_a_session_validates_against_the_asyncapi_document(start_service, client, broker,
                                                                               tmp_path):
-    seen: list[tuple[str, bytes]] = []
-    lock = threading.Lock()
-    raw = mqtt.Client(CallbackAPIVersion.VERSION2, protocol=mqtt.MQTTv5)
-    raw.username_pw_set("cli", (broker.files.secrets_dir / "cli.password").read_text().strip())
-    raw.on_message = lambda c, u, msg: (lock.acquire(), seen.append((msg.topic, msg.payload)), lock.release())
-    raw.on_connect = lambda c, u, f, rc, p: c.subscribe(f"{topics.ROOT}/cell1/#", qos=1)
-    raw.connect("127.0.0.1", broker.files.port)
-    raw.loop_start()
+    wire = Wire(broker.files)
     try:
         start_service("fsm", env={"NOCODE_HEARTBEAT_S": "0.2"})
         start_service("teaching", env={"NOCODE_DATABASE": str(tmp_path / "programs.db"), "NOCODE_HEARTBEAT_S": "0.2"})
@@ -58,20 +101,33 @@ def test_every_message_of_a_session_validates_against_the_asyncapi_document(star
         rec.bus.publish_raw(intent_topic, json.dumps(nan).encode()).wait_for_publish(5)
         rec.wait_for(ErrorReport, lambda e: "finite" in e.reason)
     finally:
-        raw.loop_stop()
-        raw.disconnect()
-
-    check = validators()
-    kinds = set()
-    problems = []
-    with lock:
-        messages = list(seen)
-    for topic, payload in messages:
-        kind = topic.rsplit("/", 1)[1]
-        if kind == "intent":
-            continue  # the malformed intents this test sent itself
-        instance = json.loads(payload)
-        kinds.add(kind)
-        problems += [f"{topic}: {e.message}" for e in check[kind].iter_errors(instance)]
-    assert not problems, "\n".join(problems[:20])
+        wire.close()
+    kinds = wire.check()
     assert {"status", "heartbeat", "result", "state", "mode_command", "teaching_progress", "error"} <= kinds, kinds
+
+
+def test_the_robot_and_the_camera_publish_what_the_document_says(start_service, client, broker, tmp_path):
+    wire = Wire(broker.files)
+    sim, host = start_sim(broker.files)
+    bridge = ServiceProcess("robot_bridge", broker.files, env={"NOCODE_UR__HOST": host}).start()
+    try:
+        bridge.wait_online()
+        start_service("vision", env={"NOCODE_SOURCE__PATH": str(REPO_ROOT / "build" / "recordings" / "demo.db3"),
+                                     "NOCODE_CALIBRATION__PROFILES_DIR": str(tmp_path / "profiles")})
+        rec = client().watch(topics.FINGERTIP, "vision").watch(topics.ROBOT_STATE, "robot_bridge") \
+            .watch(topics.SIM_STATUS, "sim_robot").start()
+        rec.wait_for(RobotState, lambda s: s.connected and s.program_running, timeout_s=20)
+        robot = RobotClient(rec.bus)
+        pose = rec.wait_for(RobotState).tcp_pose
+        moved = robot.send({"kind": "move_to", "pose": [*pose[:2], pose[2] - 0.01, *pose[3:]], "speed_mps": 0.1,
+                            "acceleration_mps2": 1.0})
+        assert moved.result(20).outcome is RobotOutcome.done
+        rec.wait_for(FingertipPose, lambda f: f.tracking is TrackingState.tracked, timeout_s=30)
+        rec.wait_for(SimulatorStatus, timeout_s=5)
+    finally:
+        bridge.stop()
+        sim.stop()
+        wire.close()
+    kinds = wire.check()
+    assert {"robot_state", "robot_connection", "robot_command", "robot_result", "sim_status", "fingertip",
+            "marker", "camera", "preview"} <= kinds, kinds

@@ -104,7 +104,9 @@ def test_servol_stream_is_followed(rtde):
             t = control.initPeriod()
             control.servoL(offset(start, dy=0.04 * i / 125), 0.5, 0.5, 1 / 125, 0.1, 300)
             control.waitPeriod(t)
-        time.sleep(0.1)
+        # the servo closes in on the last target in the controller's time, which a busy machine stretches:
+        # stopped once it is there (or after 2 s, and then the assertion says how far it got)
+        eventually(lambda: abs(receive.getActualTCPPose()[1] - start[1] - 0.04) < 2e-4, timeout_s=2.0)
         control.servoStop()
     moved = np.subtract(settled(receive)[:3], start[:3])
     assert np.allclose(moved, [0, 0.04, 0], atol=5e-4), moved
