@@ -2,9 +2,9 @@
 
 `python -m shared.broker setup` generates one random password per service account (kept if present),
 the hashed Mosquitto password file, the ACL (from the publishers of each channel in shared/topics.py: an
-account writes only the kinds it publishes, below its own name), and renders broker/mosquitto.conf.in for
-two targets, and a local certificate authority with the broker's TLS certificate (build/broker/secrets/tls/,
-kept if present) for the TLS listener, the one for clients on other machines:
+account writes only the kinds it publishes, below its own name), a certificate authority of the
+installation with the broker's TLS certificate (build/broker/secrets/tls/, kept if present) for the TLS
+listener (the one for clients on other machines), and renders broker/mosquitto.conf.in for two targets:
   build/broker/local/   Mosquitto started on this machine (make demo, tests)
   build/broker/docker/  the eclipse-mosquitto container of docker-compose.yml
 Passwords are generated, never committed.
@@ -13,6 +13,7 @@ Passwords are generated, never committed.
 from __future__ import annotations
 
 import argparse
+import atexit
 import base64
 import ctypes
 import hashlib
@@ -187,6 +188,7 @@ def _loopback_tls() -> Path:
     benchmarks): openssl takes about a second here, and a test starts a broker of its own."""
     if not _LOOPBACK_TLS:
         folder = Path(tempfile.mkdtemp(prefix="nocode-tls-")) / "tls"
+        atexit.register(shutil.rmtree, folder.parent, True)
         ensure_tls(folder, ("localhost", "127.0.0.1"))
         _LOOPBACK_TLS.append(folder)
     return _LOOPBACK_TLS[0]
