@@ -46,6 +46,13 @@ class TrackerError(RuntimeError):
     pass
 
 
+def _require_bundle(model_path: Path) -> None:
+    if not Path(model_path).is_file():
+        raise TrackerError(f"hand model {model_path} not found: run `make setup` "
+                           "(python -m shared.camera.hand_model) or point tracking.model_path at a "
+                           "hand_landmarker.task")
+
+
 class MediaPipeHandTracker:
     """MediaPipe on a region of the image. Its palm detector sees the image shrunk to 192x192 px: on a whole
     848x480 frame a hand 70 cm below the camera is ~35 px there and is often missed (measured: 9 of 12 crops
@@ -53,10 +60,7 @@ class MediaPipeHandTracker:
 
     def __init__(self, model_path: Path, min_detection: float = 0.5, min_tracking: float = 0.5,
                  roi: tuple[float, float, float, float] | None = None, video: bool = True):
-        if not Path(model_path).is_file():
-            raise TrackerError(f"hand model {model_path} not found: run `make setup` "
-                               "(python -m shared.camera.hand_model) or point tracking.model_path at a "
-                               "hand_landmarker.task")
+        _require_bundle(model_path)
         import mediapipe as mp
         from mediapipe.tasks.python import BaseOptions, vision
 
@@ -106,8 +110,8 @@ def palm_anchors() -> np.ndarray:
 class PalmDetector:
     """MediaPipe's palm detector (the bundle's hand_detector.tflite) on LiteRT, decoded as MediaPipe does:
     boxes and seven keypoints relative to the anchors, sigmoid scores, overlapping detections averaged by
-    score (weighted non-maximum suppression). Why: MediaPipe's graph takes 40-60 ms to find a hand on this
-    2-core machine, where this model alone takes ~10 ms."""
+    score (weighted non-maximum suppression). Why: MediaPipe's graph took 47 ms to find a hand on this 2-core
+    machine, this model alone 16 ms on two threads, and a find with the landmarks after it 35 ms."""
 
     SIZE = 192
     NMS_IOU = 0.3
@@ -156,7 +160,7 @@ class LandmarkModelTracker:
     """MediaPipe's hand models run on LiteRT as MediaPipe's VIDEO mode runs them: the palm detector finds a
     hand in the region of interest when there is none to follow, the landmark model then follows it on the
     rectangle the last frame's landmarks give. Why: MediaPipe runs the landmark model on one core with its
-    graph around it, 18-26 ms a frame on this 2-core machine, and takes 40-60 ms to find a hand; here the
+    graph around it, 18-26 ms a frame on this 2-core machine, and takes ~47 ms to find a hand; here the
     landmark model takes 9-13 ms on `threads` cores, and its landmarks are MediaPipe's within 0.06 px (p95,
     measured on the demo recording)."""
 
@@ -167,10 +171,7 @@ class LandmarkModelTracker:
 
     def __init__(self, model_path: Path, min_detection: float = 0.5, min_tracking: float = 0.5,
                  roi: tuple[float, float, float, float] | None = None, threads: int = 2, model: str = "full"):
-        if not Path(model_path).is_file():
-            raise TrackerError(f"hand model {model_path} not found: run `make setup` "
-                               "(python -m shared.camera.hand_model) or point tracking.model_path at a "
-                               "hand_landmarker.task")
+        _require_bundle(model_path)
         from ai_edge_litert.interpreter import Interpreter
 
         try:
