@@ -29,7 +29,9 @@ from shared.messages import (
 )
 from shared.robot_client import RobotClient
 from testbed.harness import ServiceProcess
+from testbed.vision import scenarios as S
 from tests.robot_support import start_sim
+from tests.vision_support import make
 
 
 def validators() -> dict[str, jsonschema.protocols.Validator]:
@@ -107,12 +109,14 @@ def test_every_message_of_a_session_validates_against_the_asyncapi_document(star
 
 
 def test_the_robot_and_the_camera_publish_what_the_document_says(start_service, client, broker, tmp_path):
+    # generated here: the suite must not depend on `make recordings` having run
+    recording = make(tmp_path / "camera.db3", S.calibration(10) + S.hold(S.target_grid()["T5"], 40, "T5"))
     wire = Wire(broker.files)
     sim, host = start_sim(broker.files)
     bridge = ServiceProcess("robot_bridge", broker.files, env={"NOCODE_UR__HOST": host}).start()
     try:
         bridge.wait_online()
-        start_service("vision", env={"NOCODE_SOURCE__PATH": str(REPO_ROOT / "build" / "recordings" / "demo.db3"),
+        start_service("vision", env={"NOCODE_SOURCE__PATH": str(recording.path),
                                      "NOCODE_CALIBRATION__PROFILES_DIR": str(tmp_path / "profiles")})
         rec = client().watch(topics.FINGERTIP, "vision").watch(topics.ROBOT_STATE, "robot_bridge") \
             .watch(topics.SIM_STATUS, "sim_robot").start()
