@@ -68,7 +68,7 @@ services:
     <<: *service
     command: ["python", "-m", "services.fsm"]
     secrets:
-      - {source: fsm, target: fsm.password}
+      - {source: fsm, target: "${NOCODE_CELL:-cell1}.fsm.password"}
 
   # the teaching camera: a recording (default and `sim`) or the live D415 (`hardware`)
   vision:
@@ -76,7 +76,7 @@ services:
     command: ["python", "-m", "services.vision"]
     profiles: [sim]
     secrets:
-      - {source: vision, target: vision.password}
+      - {source: vision, target: "${NOCODE_CELL:-cell1}.vision.password"}
 
   vision-live:
     <<: *vision
@@ -91,7 +91,7 @@ services:
       NOCODE_SOURCE__KIND: live
       NOCODE_SOURCE__SERIAL: ${TEACHING_CAMERA_SERIAL:-}
     secrets:
-      - {source: vision, target: vision.password}
+      - {source: vision, target: "${NOCODE_CELL:-cell1}.vision.password"}
 
   # the teleoperation camera facing the user (a D435)
   vision_teleop:
@@ -99,7 +99,7 @@ services:
     command: ["python", "-m", "services.vision_teleop"]
     profiles: [sim]
     secrets:
-      - {source: vision_teleop, target: vision_teleop.password}
+      - {source: vision_teleop, target: "${NOCODE_CELL:-cell1}.vision_teleop.password"}
 
   vision_teleop-live:
     <<: *vision
@@ -113,7 +113,7 @@ services:
       NOCODE_SOURCE__KIND: live
       NOCODE_SOURCE__SERIAL: ${TELEOP_CAMERA_SERIAL:-}
     secrets:
-      - {source: vision_teleop, target: vision_teleop.password}
+      - {source: vision_teleop, target: "${NOCODE_CELL:-cell1}.vision_teleop.password"}
 
   # speech: the microphone of the industrial PC (`hardware`), or a stream of spoken commands (`sim`)
   voice-live:
@@ -123,7 +123,7 @@ services:
     devices:
       - /dev/snd:/dev/snd
     secrets:
-      - {source: voice, target: voice.password}
+      - {source: voice, target: "${NOCODE_CELL:-cell1}.voice.password"}
 
   voice:
     <<: *voice
@@ -138,7 +138,7 @@ services:
     volumes:
       - ./build/audio:/app/build/audio:ro
     secrets:
-      - {source: voice, target: voice.password}
+      - {source: voice, target: "${NOCODE_CELL:-cell1}.voice.password"}
 
   # teaching and playback: programs in build/programs.db, robot code in build/programs/
   teaching:
@@ -153,7 +153,7 @@ services:
     volumes:
       - ./build:/app/build
     secrets:
-      - {source: teaching, target: teaching.password}
+      - {source: teaching, target: "${NOCODE_CELL:-cell1}.teaching.password"}
 
   playback:
     <<: *service
@@ -168,7 +168,7 @@ services:
       - ./build:/app/build
       - ./config:/app/config:ro
     secrets:
-      - {source: playback, target: playback.password}
+      - {source: playback, target: "${NOCODE_CELL:-cell1}.playback.password"}
 
   # teleoperation: the hand in front of the teleoperation camera drives the robot through the bridge
   teleop:
@@ -183,7 +183,7 @@ services:
     volumes:
       - ./config:/app/config:ro
     secrets:
-      - {source: teleop, target: teleop.password}
+      - {source: teleop, target: "${NOCODE_CELL:-cell1}.teleop.password"}
 
   # the operator's page: http://<industrial PC>:8080 (touch screen, a laptop beside the cell). It binds every
   # interface inside its container, so it asks for the operator password (build/broker/secrets/gui_operator.password)
@@ -205,7 +205,7 @@ services:
     volumes:
       - ./build:/app/build
     secrets:
-      - {source: gui, target: gui.password}
+      - {source: gui, target: "${NOCODE_CELL:-cell1}.gui.password"}
       - {source: gui_operator, target: gui_operator.password}
 
   # the simulated UR10: its RTDE, dashboard and client interface ports on the compose network (host sim_robot)
@@ -217,7 +217,7 @@ services:
       NOCODE_CELL: ${NOCODE_CELL:-cell1}
       NOCODE_HOST: 0.0.0.0
     secrets:
-      - {source: sim_robot, target: sim_robot.password}
+      - {source: sim_robot, target: "${NOCODE_CELL:-cell1}.sim_robot.password"}
 
   # the only door to a robot: the simulator (`sim`) or the real UR10 (`hardware`, ROBOT_IP)
   robot_bridge:
@@ -228,7 +228,7 @@ services:
       NOCODE_CELL: ${NOCODE_CELL:-cell1}
       NOCODE_UR__HOST: sim_robot
     secrets:
-      - {source: robot_bridge, target: robot_bridge.password}
+      - {source: robot_bridge, target: "${NOCODE_CELL:-cell1}.robot_bridge.password"}
 
   robot_bridge-live:
     <<: *robot
@@ -238,7 +238,7 @@ services:
       NOCODE_CELL: ${NOCODE_CELL:-cell1}
       NOCODE_UR__HOST: ${ROBOT_IP:-}
     secrets:
-      - {source: robot_bridge, target: robot_bridge.password}
+      - {source: robot_bridge, target: "${NOCODE_CELL:-cell1}.robot_bridge.password"}
 
   # hand-eye calibration; writes config/robot_calibration.yaml
   handeye:
@@ -248,7 +248,7 @@ services:
     volumes:
       - ./config:/app/config
     secrets:
-      - {source: handeye, target: handeye.password}
+      - {source: handeye, target: "${NOCODE_CELL:-cell1}.handeye.password"}
 
   handeye-live:
     <<: *robot
@@ -271,7 +271,7 @@ services:
       NOCODE_CAMERA__SERIAL: ${ROBOT_CAMERA_SERIAL:-}
       NOCODE_PLAN__BOARD_HINT: "null"
     secrets:
-      - {source: handeye, target: handeye.password}
+      - {source: handeye, target: "${NOCODE_CELL:-cell1}.handeye.password"}
 
   demo:
     <<: *service
@@ -280,22 +280,22 @@ services:
     depends_on: [fsm]
     command: ["python", "-m", "testbed.demo"]
     secrets:
-      - {source: cli, target: cli.password}
+      - {source: cli, target: "${NOCODE_CELL:-cell1}.cli.password"}
 
 volumes:
   broker-data:
 
 secrets:
-  fsm: {file: ./build/broker/secrets/fsm.password}
-  cli: {file: ./build/broker/secrets/cli.password}
-  vision: {file: ./build/broker/secrets/vision.password}
-  vision_teleop: {file: ./build/broker/secrets/vision_teleop.password}
-  voice: {file: ./build/broker/secrets/voice.password}
-  sim_robot: {file: ./build/broker/secrets/sim_robot.password}
-  robot_bridge: {file: ./build/broker/secrets/robot_bridge.password}
-  handeye: {file: ./build/broker/secrets/handeye.password}
-  teaching: {file: ./build/broker/secrets/teaching.password}
-  playback: {file: ./build/broker/secrets/playback.password}
-  teleop: {file: ./build/broker/secrets/teleop.password}
-  gui: {file: ./build/broker/secrets/gui.password}
+  fsm: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.fsm.password"}
+  cli: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.cli.password"}
+  vision: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.vision.password"}
+  vision_teleop: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.vision_teleop.password"}
+  voice: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.voice.password"}
+  sim_robot: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.sim_robot.password"}
+  robot_bridge: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.robot_bridge.password"}
+  handeye: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.handeye.password"}
+  teaching: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.teaching.password"}
+  playback: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.playback.password"}
+  teleop: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.teleop.password"}
+  gui: {file: "./build/broker/secrets/${NOCODE_CELL:-cell1}.gui.password"}
   gui_operator: {file: ./build/broker/secrets/gui_operator.password}

@@ -33,7 +33,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
     messages:
       ServiceStatus:
         $ref: '#/components/messages/ServiceStatus'
@@ -44,7 +44,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
     messages:
       Heartbeat:
         $ref: '#/components/messages/Heartbeat'
@@ -55,7 +55,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
     messages:
       ErrorReport:
         $ref: '#/components/messages/ErrorReport'
@@ -66,7 +66,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - voice
         - gui
@@ -81,7 +81,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - fsm
     messages:
@@ -94,7 +94,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - fsm
     messages:
@@ -107,7 +107,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - fsm
     messages:
@@ -120,7 +120,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - teaching
         - teleop
@@ -136,7 +136,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - vision
     messages:
@@ -149,7 +149,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - vision
     messages:
@@ -162,7 +162,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - vision
         - vision_teleop
@@ -176,7 +176,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - vision
         - vision_teleop
@@ -190,7 +190,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - vision_teleop
     messages:
@@ -203,7 +203,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - vision
     messages:
@@ -216,7 +216,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - voice
     messages:
@@ -229,7 +229,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - gui
         - cli
@@ -243,7 +243,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - teleop
     messages:
@@ -256,7 +256,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - robot_bridge
     messages:
@@ -269,7 +269,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - robot_bridge
     messages:
@@ -282,7 +282,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - teleop
         - playback
@@ -298,7 +298,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - robot_bridge
     messages:
@@ -313,7 +313,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
     messages:
       EmergencyStop:
         $ref: '#/components/messages/EmergencyStop'
@@ -324,7 +324,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - handeye
     messages:
@@ -337,7 +337,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - sim_robot
     messages:
@@ -350,7 +350,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - sim_robot
     messages:
@@ -363,7 +363,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - cli
     messages:
@@ -376,7 +376,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - handeye
     messages:
@@ -389,7 +389,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - teaching
     messages:
@@ -402,7 +402,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - playback
     messages:
@@ -415,7 +415,7 @@ channels:
       cell:
         description: Work cell id.
       service:
-        description: Publishing service (the broker account).
+        description: 'Publishing service (its broker account: <cell>.<service>).'
         enum:
         - gui
         - cli
@@ -2721,5 +2721,7 @@ components:
   securitySchemes:
     accounts:
       type: userPassword
-      description: One broker account per service (passwords generated by `make broker-setup`); the broker's ACL
-        lets an account write only the kinds it publishes, below nocode/v1/<cell>/<account>/. No anonymous access.
+      description: One broker account per cell and service, <cell>.<service> (passwords generated by `make broker-setup`;
+        a cell's tools have cli, cli.2 ... cli.8); the account is the connection's client id. The broker's ACL lets
+        an account read only nocode/v1/<cell>/# and write only the kinds its service publishes, below nocode/v1/<cell>/<service>/.
+        No anonymous access.

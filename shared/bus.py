@@ -3,7 +3,11 @@
 What it does for a service:
 - connects in the background and reconnects with backoff (paho's own), so a broker that is down at start
   or restarts later is waited for, with a clear log line, instead of crashing the service;
-- keeps a persistent session (fixed client id, session expiry) so QoS 1 messages survive a reconnect;
+- keeps a persistent session (session expiry) so QoS 1 messages survive a reconnect; the client id is the
+  account (cell1.fsm), which the broker enforces (use_username_as_clientid), so one account is one
+  connection: a lock file keeps a second process on this machine from using it (a tool of the cli role
+  takes a free one of its cell's tool accounts), and a connection that another one with its account keeps
+  taking off the broker (from another machine) stops reconnecting instead of taking turns for ever;
 - sets a retained `offline` last will on the service's status topic and publishes `online` on connect;
 - stamps every outgoing message's header (source, sequence number, time); sequence numbers start at the
   start time in microseconds, so they keep increasing across restarts;
@@ -12,25 +16,29 @@ What it does for a service:
 - remembers what it published retained and publishes it again after a reconnect, so a broker that lost
   its state (restart without persistence) gets it back;
 - validates every incoming payload against the channel's model, strictly (finite numbers, no booleans or
-  strings for numbers); checks that the topic's publisher (the broker-authenticated account: the ACL lets an
-  account write only below its own name) is one the channel allows and is the header's source; refuses a
-  command that is retained or stamped longer ago than `command_max_age_s`. A refused message is answered on
-  the service's own `error` topic and never reaches the handler;
+  strings for numbers); checks that the topic's publisher (the service of the broker-authenticated
+  account: the ACL lets <cell>.<service> write only below the service's name) is one the channel allows
+  and is the header's source; refuses a command that is retained or stamped longer ago than
+  `command_max_age_s`. A refused message is answered on the service's own `error` topic and never reaches
+  the handler;
 - passes on a retained state (but a service's status, whose last will is stamped at connect) only if it is
   not older than the newest seen on its topic: a restarted broker may serve a state from its last autosave.
 """
 
 from __future__ import annotations
 
+import fcntl
 import logging
 import math
+import os
 import socket
+import tempfile
 import threading
 import time
-import uuid
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import paho.mqtt.client as mqtt
 from paho.mqtt.enums import CallbackAPIVersion
@@ -83,13 +91,51 @@ def _describe_validation(exc: ValidationError) -> str:
     return "; ".join(parts)
 
 
+_SESSION_TAKEN_OVER = 142  # MQTT 5 DISCONNECT reason (Mosquitto 2.0.11 just closes the socket)
+# Two connections with one account take turns: each is dropped when the other reconnects, so each lasts at
+# most a reconnect delay. That many such short connections in a row, and this one gives up.
+_QUICK_DROPS = 3
+
+
+def claim_account(settings: BusSettings, cell: str, service: str):
+    """The account a connection of `service` in `cell` logs in with, held by a lock file (flock, released
+    when the holder closes or dies) so that no other process on this machine uses it: two connections with
+    one account knock each other off the broker. Tools (the cli role) take a free one of several accounts.
+    Returns (account, the held lock file)."""
+    folder = Path(tempfile.gettempdir()) / f"nocode-accounts-{os.getuid()}"
+    folder.mkdir(mode=0o700, exist_ok=True)
+    several = service == topics.TOOLS and settings.password is None
+    for number in range(1, (topics.TOOL_ACCOUNTS if several else 1) + 1):
+        name = topics.account(cell, service, number)
+        if number > 1 and not (settings.secrets_dir / f"{name}.password").is_file():
+            break  # an installation with fewer tool accounts
+        lock = open(folder / f"{settings.host}-{settings.port}-{name}.lock", "w")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()
+            continue
+        return name, lock
+    if several:
+        raise BusError(f"every tool account of cell {cell} ({topics.account(cell, service)} ...) is in use by "
+                       "another tool on this machine: close one")
+    raise BusError(f"account {topics.account(cell, service)} is in use by another process on this machine: is "
+                   f"{service} running twice? (one connection per account)")
+
+
 class Bus:
     def __init__(self, settings: BusSettings, cell: str, service: str, *, account: str | None = None,
                  persistent: bool = True):
         self.settings = settings
         self.cell = topics.check_segment(cell, "cell")
         self.service = topics.check_segment(service, "service")
-        self.account = account or service
+        self._claim = None
+        if account is None:
+            account, self._claim = claim_account(settings, cell, service)
+        self.account = account
+        self.taken_over = threading.Event()  # another connection logged in with this account
+        self._connected_at = 0.0
+        self._quick_drops = 0
         self.handled = 0
         self.errors = 0
         self._seq = time.time_ns() // 1000  # µs at start: later than any number the last run used
@@ -104,8 +150,8 @@ class Bus:
         self._persistent = persistent
         self._status_topic = topics.STATUS.topic(cell, service)
 
-        client_id = f"nocode-{cell}-{service}" if persistent else f"nocode-{cell}-{service}-{uuid.uuid4().hex[:8]}"
-        self._client = mqtt.Client(CallbackAPIVersion.VERSION2, client_id=client_id, protocol=mqtt.MQTTv5)
+        # the broker replaces any client id by the account; asking for it keeps logs and tools consistent
+        self._client = mqtt.Client(CallbackAPIVersion.VERSION2, client_id=self.account, protocol=mqtt.MQTTv5)
         self._client.username_pw_set(self.account, settings.password_for(self.account))
         self._port = settings.tls_port if settings.tls else settings.port
         if settings.tls:
@@ -149,6 +195,9 @@ class Bus:
                 service=self.service, availability=Availability.offline, detail=detail), qos=1, retain=True).wait(2.0)
         self._client.disconnect()
         self._client.loop_stop()
+        if self._claim is not None:
+            self._claim.close()  # the account is free for the next connection
+            self._claim = None
 
     # ---- publishing ----------------------------------------------------------------------------------
 
@@ -255,8 +304,8 @@ class Bus:
 
     @staticmethod
     def _unauthorised(channel: topics.Channel, topic: str, parsed: Message) -> str | None:
-        """Why the publisher may not say this: the topic's service segment is the account the broker
-        authenticated (its ACL lets an account write only below its own name)."""
+        """Why the publisher may not say this: the topic's service segment is the service of the account
+        the broker authenticated (its ACL lets <cell>.<service> write only below the service's name)."""
         _, publisher, kind = topics.parse(topic)
         if channel.publishers != topics.EVERY_SERVICE and publisher not in channel.publishers:
             return f"{publisher!r} may not publish {kind!r}: only {', '.join(channel.publishers)} may"
@@ -311,6 +360,7 @@ class Bus:
             if topic not in self._queued_retained:  # a queued one goes out anyway: twice, with one seq
                 client.publish(topic, payload, qos=qos, retain=True)
         self._queued_retained.clear()
+        self._connected_at = time.monotonic()
         self._connected.set()
 
     @staticmethod
@@ -327,4 +377,16 @@ class Bus:
         was_connected = self._connected.is_set()
         self._connected.clear()
         if was_connected and reason_code != 0:
+            quick = time.monotonic() - self._connected_at < self.settings.reconnect_max_s + 2.0
+            self._quick_drops = self._quick_drops + 1 if quick else 0
+        if reason_code == _SESSION_TAKEN_OVER or self._quick_drops >= _QUICK_DROPS:
+            # reconnecting would knock the other connection off in turn, for ever
+            log.error("%s: another connection logs in with account %r and takes this one off the broker; not "
+                      "reconnecting (one connection per account: is this service running twice?)",
+                      self.service, self.account)
+            self.taken_over.set()
+            # paho marks the connection lost after this callback and would reconnect: stop its loop instead,
+            # from another thread (the loop cannot join itself)
+            threading.Thread(target=client.loop_stop, daemon=True).start()
+        elif was_connected and reason_code != 0:
             log.warning("%s: lost the broker (%s); reconnecting", self.service, reason_code)

@@ -11,7 +11,7 @@ from collections.abc import Callable
 from typing import Protocol
 
 from shared import topics
-from shared.bus import Bus
+from shared.bus import Bus, BusError
 from shared.config import ConfigError, ServiceSettings, load_settings
 from shared.messages import Heartbeat
 
@@ -38,7 +38,7 @@ def run_service(settings_cls: type[ServiceSettings], build: Callable[[ServiceSet
         configure_logging(settings.log_level)
         bus = Bus(settings.bus, settings.cell, settings_cls.service)
         service = build(settings, bus)
-    except ConfigError as exc:
+    except (ConfigError, BusError) as exc:
         print(f"{settings_cls.service}: {exc}", file=sys.stderr)
         return 2
 
@@ -61,6 +61,12 @@ def run_service(settings_cls: type[ServiceSettings], build: Callable[[ServiceSet
     log.info("%s: running in cell %s, broker %s:%s", settings_cls.service, settings.cell, settings.bus.host,
              settings.bus.port)
     while not stopping.wait(settings.heartbeat_s):
+        if bus.taken_over.is_set():
+            print(f"{settings_cls.service}: another connection logs in with account {bus.account} and takes "
+                  "this one off the broker: is the service running twice? Stopping.", file=sys.stderr)
+            service.stop()
+            bus.close(publish_offline=False)
+            return 3
         if bus.connected:
             bus.publish(topics.HEARTBEAT, Heartbeat(service=settings_cls.service,
                                                     uptime_s=time.monotonic() - started,

@@ -1,7 +1,7 @@
 """Topic names, in one place: nocode/v1/{cell}/{service}/{kind}.
 
 The cell segment lets several work cells share one broker without seeing each other; the service segment
-is the publisher, which is what the broker's ACL keys on (each account writes only below its own name).
+is the publisher, which is what the broker's ACL keys on (account <cell>.<service> writes only below it).
 Each Channel binds a topic kind to its payload model and delivery: the AsyncAPI document is made from these.
 """
 
@@ -139,6 +139,24 @@ CHANNELS: tuple[Channel, ...] = (
     ROBOT_STATE, ROBOT_CONNECTION, ROBOT_COMMAND, ROBOT_RESULT, ESTOP, CAPTURE, ROBOT_CAMERA, SIM_STATUS,
     HANDEYE_START, HANDEYE_RESULT, TEACHING_PROGRESS, PLAYBACK_PROGRESS, PLAYBACK_PARAMETERS)
 
-# Broker accounts: one per service (the ACL lets each write only below nocode/v1/+/<account>/).
+# Broker accounts: one per cell and service (the ACL lets each read only its cell and write only below
+# nocode/v1/<cell>/<service>/). The broker makes the account the connection's client id, so an account is one
+# connection and nobody can take another's session: tools (the `cli` role: keyboard, scripts, tests) get
+# several accounts, one per connection.
 SERVICES: tuple[str, ...] = ("fsm", "cli", "gui", "voice", "vision", "vision_teleop", "teaching", "teleop",
                              "playback", "robot_bridge", "sim_robot", "handeye")
+TOOLS = "cli"
+TOOL_ACCOUNTS = 8  # connections of the cli role at a time, per cell
+
+
+def account(cell: str, service: str, number: int = 1) -> str:
+    """The broker account of `service` in `cell`: cell1.fsm; a tool's further ones are cell1.cli.2, ..."""
+    check_segment(cell, "cell")
+    check_segment(service, "service")
+    return f"{cell}.{service}" if number == 1 else f"{cell}.{service}.{number}"
+
+
+def accounts(cell: str) -> list[tuple[str, str]]:
+    """(account, service it publishes as) of every connection a cell has."""
+    out = [(account(cell, s), s) for s in SERVICES]
+    return out + [(account(cell, TOOLS, n), TOOLS) for n in range(2, TOOL_ACCOUNTS + 1)]

@@ -1,4 +1,5 @@
-"""Two work cells on one broker do not see each other."""
+"""Two work cells on one broker do not see each other: each cell has its own accounts, which the broker's
+ACL keeps to their cell."""
 
 from shared import topics
 from shared.commands import Command, Mode
@@ -14,7 +15,8 @@ def test_two_cells_share_a_broker_without_crosstalk(start_service, client):
     everything_in_cell2 = []
     spy.bus._client.on_message = lambda c, u, m: everything_in_cell2.append(m.topic)
     spy.start()
-    spy.bus._client.subscribe("nocode/v1/cell2/#", qos=1)
+    for pattern in ("nocode/v1/cell2/#", "nocode/v1/cell1/#", "nocode/v1/#"):  # cell2's accounts read cell2 only
+        spy.bus._client.subscribe(pattern, qos=1)
 
     sent = one.bus.publish(topics.INTENT, Intent(command=Command.teaching_mode, source=IntentSource.keyboard))
     one.wait_for(IntentResult, lambda r: r.intent.header.seq == sent.seq)

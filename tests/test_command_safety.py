@@ -91,7 +91,8 @@ def test_a_command_stamped_long_ago_or_ahead_is_refused_with_the_reason(fsm, cli
 def loose_broker(tmp_path):
     """An integrator's broker whose ACL only keeps accounts below their own names (as ours did): the
     receivers must still refuse what the channel does not allow."""
-    loose = "pattern read nocode/v1/#\npattern write nocode/v1/+/%u/#\n"
+    loose = "".join(f"user {name}\ntopic read nocode/v1/#\ntopic write nocode/v1/+/{service}/#\n"
+                    for name, service in topics.accounts("cell1"))
     with LocalBroker.on_free_ports(tmp_path / "loose", loose) as b:
         yield b
 
@@ -138,10 +139,12 @@ def test_the_fsm_state_keeps_its_order_across_a_restart(start_service, client):
     assert len(seqs) == len(set(seqs)), seqs
 
 
-def test_a_retained_state_older_than_one_seen_is_ignored(fsm, client):
+def test_a_retained_state_older_than_one_seen_is_ignored(start_service, client):
     """What a restarted broker does when it serves a state from its last autosave."""
+    fsm = start_service("fsm")
     rec = client().watch(topics.FSM_STATE, "fsm").start()
     current = rec.wait_for(FsmState)
+    fsm.stop()  # its account is one connection: the impostor below would take the FSM off the broker
     impostor = client(account="fsm").start()  # the FSM's account, as the broker's own store would speak for it
     topic = topics.FSM_STATE.topic("cell1", "fsm")
     old = current.model_copy(update={"mode": Mode.teaching, "sub_state": "teaching"})

@@ -86,7 +86,7 @@ def test_nocode_without_broker_is_a_clear_error(broker):
     broker.stop()
     done = run(["-m", "services.cli", "state"], broker, NOCODE_REPLY_TIMEOUT_S="1")
     assert done.returncode == 2
-    assert "did not accept account 'cli'" in done.stderr
+    assert "did not accept account 'cell1.cli'" in done.stderr
 
 
 def test_scripted_demo_session_runs_through_every_mode(broker, fsm, client):

@@ -13,6 +13,7 @@ import yaml
 from paho.mqtt.enums import CallbackAPIVersion
 
 from shared import topics
+from shared.bus import claim_account
 from shared.commands import Command, Mode
 from shared.config import REPO_ROOT
 from shared.messages import (
@@ -28,7 +29,7 @@ from shared.messages import (
     TrackingState,
 )
 from shared.robot_client import RobotClient
-from testbed.harness import ServiceProcess
+from testbed.harness import ServiceProcess, bus_settings
 from testbed.vision import scenarios as S
 from tests.robot_support import start_sim
 from tests.vision_support import make
@@ -47,13 +48,15 @@ def validators() -> dict[str, jsonschema.protocols.Validator]:
 
 
 class Wire:
-    """Every message published in a cell, as bytes, from the broker (a raw client with the cli account)."""
+    """Every message published in a cell, as bytes, from the broker (a raw client with a tool account)."""
 
     def __init__(self, files):
         self.seen: list[tuple[str, bytes]] = []
         self._lock = threading.Lock()
+        settings = bus_settings(files)
+        account, self._claim = claim_account(settings, "cell1", topics.TOOLS)
         self._client = mqtt.Client(CallbackAPIVersion.VERSION2, protocol=mqtt.MQTTv5)
-        self._client.username_pw_set("cli", (files.secrets_dir / "cli.password").read_text().strip())
+        self._client.username_pw_set(account, settings.password_for(account))
         self._client.on_message = self._keep
         self._client.on_connect = lambda c, u, f, rc, p: c.subscribe(f"{topics.ROOT}/cell1/#", qos=1)
         self._client.connect("127.0.0.1", files.port)
@@ -66,6 +69,8 @@ class Wire:
     def close(self) -> None:
         self._client.loop_stop()
         self._client.disconnect()
+        if self._claim is not None:
+            self._claim.close()
 
     def check(self, skip=("intent",)) -> set[str]:
         """The kinds seen; fails listing the messages that do not validate (kinds in `skip` are the test's)."""
