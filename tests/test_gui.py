@@ -6,6 +6,7 @@ robot. Screenshots of each mode go to build/gui/."""
 from __future__ import annotations
 
 import re
+import time
 
 import pytest
 
@@ -16,6 +17,7 @@ from shared.config import REPO_ROOT
 from shared.intent_client import IntentClient
 from shared.messages import (
     FsmState,
+    Header,
     Intent,
     IntentSource,
     RobotOutcome,
@@ -108,6 +110,15 @@ def test_a_command_typed_on_the_cli_shows_in_the_state_and_in_commands_heard(pag
     bus.keyboard.say("home")
     bus.keyboard.say("play")  # not allowed in idle
     expect(page.get_by_test_id("heard").get_by_text(re.compile("keyboard: “play” → rejected")).first).to_be_visible()
+
+
+def test_a_command_the_fsm_refuses_as_stale_is_shown_with_the_reason(page, bus):
+    stale = Intent(command=Command.teaching_mode, source=IntentSource.keyboard)
+    stale = stale.model_copy(update={"header": Header(source="cli", seq=1, stamp=time.time() - 10)})
+    bus.bus.publish_raw(topics.INTENT.topic("cell1", "cli"), stale.model_dump_json().encode()).wait_for_publish(5)
+    line = re.compile("fsm refused: “intent from cli” → refused · stale 'intent'")
+    expect(page.get_by_test_id("heard").get_by_text(line).first).to_be_visible()
+    expect(state_of(page)).to_have_text("idle")
 
 
 def test_take_point_counts_the_point_and_draws_it_in_the_3d_view(page, bus, cell):
@@ -247,7 +258,7 @@ def test_beyond_loopback_the_page_asks_for_the_operator_password(browser, cell, 
     secret = tmp_path / "operator.password"
     secret.write_text("correct horse battery staple\n")
     port = free_port()
-    gui = ServiceProcess("gui", cell.broker.files, cell="cell9", env={  # its own cell: one GUI per cell
+    gui = ServiceProcess("gui", cell.broker.files, cell="cell2", env={  # its own cell: one GUI per cell
         "NOCODE_HOST": "0.0.0.0", "NOCODE_PORT": str(port), "NOCODE_OPERATOR_PASSWORD_FILE": str(secret),
         "NOCODE_DATABASE": str(cell.database)}).start()
     try:
@@ -271,7 +282,7 @@ def test_beyond_loopback_the_page_asks_for_the_operator_password(browser, cell, 
 def test_without_its_password_file_a_gui_beyond_loopback_does_not_start(cell, tmp_path):
     from testbed.harness import ServiceProcess
 
-    gui = ServiceProcess("gui", cell.broker.files, env={
+    gui = ServiceProcess("gui", cell.broker.files, cell="cell2", env={  # the cell's own GUI holds cell1.gui
         "NOCODE_HOST": "0.0.0.0", "NOCODE_OPERATOR_PASSWORD_FILE": str(tmp_path / "missing")}).start()
     assert gui.process.wait(30) == 2
     assert "needs the operator login" in gui.output()

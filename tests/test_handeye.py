@@ -3,6 +3,8 @@ cell (robot bridge → simulated UR10, rendered robot camera) against the simula
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 import yaml
@@ -12,7 +14,8 @@ from services.handeye import calibration, planning
 from services.sim_robot.config import SimRobotSettings
 from services.sim_robot.ground_truth import X_base_target
 from shared import topics
-from shared.messages import HandEyeResult, HandEyeStart, RobotState
+from shared.commands import Command
+from shared.messages import FsmState, HandEyeResult, HandEyeStart, Intent, IntentSource, RobotState
 from shared.poses import to_matrix
 from testbed.e2e import FAST_HANDEYE
 from testbed.harness import ServiceProcess
@@ -93,3 +96,31 @@ def test_hand_eye_in_the_simulated_cell_meets_the_target(broker, client, tmp_pat
     saved = yaml.safe_load(out.read_text())
     assert saved["method"] == result.chosen and len(saved["methods"]) == 5
     assert np.allclose(saved["X_tcp_camera"]["xyz"], result.X_tcp_camera[:3])
+
+
+@pytest.mark.timeout(180)
+def test_a_calibration_the_fsm_started_ends_when_the_fsm_dies(broker, start_service, client):
+    sim, host = start_sim(broker.files)
+    try:
+        start_service("robot_bridge", env={"NOCODE_UR__HOST": host})
+        start_service("handeye")  # the plan's own speed: a move takes long enough to be cut
+        fsm = start_service("fsm")
+        rec = client().watch(topics.HANDEYE_RESULT, "handeye").watch(topics.ROBOT_STATE, "robot_bridge") \
+            .watch(topics.FSM_STATE, "fsm").start()
+        rec.wait_for(RobotState, lambda s: s.connected and s.program_running, timeout_s=20)
+        for command in (Command.robot_calibration_mode, Command.calibrate):
+            rec.bus.publish(topics.INTENT, Intent(command=command, source=IntentSource.keyboard))
+        rec.wait_for(FsmState, lambda s: s.sub_state == "running")
+        start = rec.wait_for(RobotState).tcp_pose
+        rec.wait_for(RobotState, lambda s: np.linalg.norm(np.subtract(s.tcp_pose[:3], start[:3])) > 0.005,
+                     timeout_s=30)  # under way to its first view
+        fsm.process.kill()
+        ended = rec.wait_for(HandEyeResult, lambda r: bool(r.reason), timeout_s=30)
+        assert not ended.ok and "FSM went offline" in ended.reason
+        time.sleep(1.0)  # the stop's deceleration
+        rec.clear()
+        time.sleep(1.0)
+        still = [s.tcp_pose[:3] for s in rec.of(RobotState)]
+        assert still and np.ptp(still, axis=0).max() < 0.001, "the robot kept moving"
+    finally:
+        sim.stop()

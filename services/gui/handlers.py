@@ -11,7 +11,7 @@ import time
 
 from services.gui import page
 from services.gui.config import GuiSettings
-from services.gui.model import CellModel, View
+from services.gui.model import CellModel, Heard, View
 from shared import topics
 from shared.bus import Bus
 from shared.commands import Command
@@ -19,6 +19,7 @@ from shared.config import ConfigError
 from shared.messages import (
     CameraFrame,
     EmergencyStop,
+    ErrorReport,
     Intent,
     IntentSource,
     PreviewImage,
@@ -27,6 +28,8 @@ from shared.messages import (
 from shared.program_store import ProgramStore
 
 log = logging.getLogger(__name__)
+
+COMMAND_KINDS = {c.kind for c in topics.CHANNELS if c.momentary}
 
 # the preview's publisher → the view it fills
 VIEWS = {"vision": "teaching", "vision_teleop": "teleop"}
@@ -56,9 +59,22 @@ class GuiService:
         bus.subscribe(topics.PREVIEW, self._on_preview)
         bus.subscribe(topics.ROBOT_CAMERA, self._on_robot_camera, publisher="sim_robot")
         bus.subscribe(topics.STATUS, self._on_status)
+        bus.subscribe(topics.ERROR, self._on_error)
         self.server = None
         self.thread: threading.Thread | None = None
         self._tracking_told = 0.0
+
+    def _on_error(self, report: ErrorReport, topic: str) -> None:
+        """A refused command (stale, retained, from an account that may not give it) is shown with its
+        reason: a command must never fail without a word. Other error reports are the services' own."""
+        try:
+            _cell, publisher, kind = topics.parse(report.topic)
+        except ValueError:
+            return
+        if kind in COMMAND_KINDS:
+            self.model.hear(Heard(at=report.header.stamp, source=f"{report.service} refused",
+                                  text=f"{kind.replace('_', ' ')} from {publisher}", outcome="refused",
+                                  reason=report.reason))
 
     def _operator_password(self) -> str:
         try:

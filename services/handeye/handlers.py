@@ -30,6 +30,7 @@ from shared.messages import (
     RobotOutcome,
     RobotState,
     SafetyState,
+    StopMotion,
 )
 from shared.mode_service import ModeService
 from shared.poses import to_matrix, to_pose
@@ -60,6 +61,7 @@ class HandEyeService(ModeService):
         self.marker = MarkerDetector(t.dictionary, t.marker_id, t.size_m)
         self.robot = RobotClient(bus)
         self.abort = threading.Event()
+        self.abort_reason = "stopped by the user"
         self.worker: threading.Thread | None = None
         self.from_fsm = False
         bus.subscribe(topics.HANDEYE_START, self._on_start)
@@ -85,6 +87,7 @@ class HandEyeService(ModeService):
 
     def on_fsm_lost(self) -> None:
         if self.from_fsm:  # one started from the keyboard (handeye_start) does not depend on the FSM
+            self.abort_reason = "the FSM went offline, which started this calibration"
             self.abort.set()
 
     def _launch(self, views: int, from_fsm: bool) -> None:
@@ -92,6 +95,7 @@ class HandEyeService(ModeService):
             self._publish(HandEyeResult(ok=False, reason="a calibration is already running"))
             return
         self.abort.clear()
+        self.abort_reason = "stopped by the user"
         self.from_fsm = from_fsm
         self.worker = threading.Thread(target=self._run, args=(views,), daemon=True, name="handeye")
         self.worker.start()
@@ -131,7 +135,8 @@ class HandEyeService(ModeService):
         deadline = time.monotonic() + p.move_timeout_s
         while not move.done():
             if self.abort.wait(0.05):
-                raise Aborted("stopped by the user")
+                self.robot.send(StopMotion())  # the robot does not finish a move nobody wants any more
+                raise Aborted(self.abort_reason)
             if time.monotonic() > deadline:
                 raise Failed(f"the robot did not finish a move within {p.move_timeout_s:g} s")
         outcome = move.result()
