@@ -20,9 +20,14 @@ marker:
   hold_s: 10.0               # keep the averaged marker pose this long while the marker is hidden
 tracking:
   max_predicted_frames: 6    # Kalman bridges dropouts up to 0.2 s at 30 FPS
-  min_cutoff_hz: 0.5         # One Euro: a held point steady...
-  beta: 300.0                #   ...and a moving one without lag (cut-off 30 Hz at 0.1 m/s)
-  d_cutoff_hz: 0.3
+  # One Euro along the table's axes (the marker's). Across the table: a held point steady, a moving one
+  # without lag (cut-off 30 Hz at 0.1 m/s). Along its normal, where the depth noise goes, harder: 10 Hz at
+  # 0.1 m/s, a 1.5 mm lag lifting the finger at that speed (30 instead of 100: 0.19 mm steadier, 5 mm lag).
+  # Chosen on the tuning crops in varied cells (jitter 0.60 -> 0.30 mm, circle 1.76 -> 1.24 mm RMS per frame).
+  min_cutoff_hz: 0.5
+  beta: 300.0
+  d_cutoff_hz: 1.0
+  normal: [0.3, 100.0, 0.3]  # min_cutoff_hz, beta, d_cutoff_hz
 calibration:
   reference_target: [0.0, -0.05, 0.0]  # fingertip held on the middle of the marker's near edge (10 cm marker)
   duration_s: 1.0

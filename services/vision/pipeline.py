@@ -66,7 +66,9 @@ class FingertipPipeline:
             measured, tracking, p_camera = None, TrackingState.lost, None
         else:
             measured = self._measure(frame, hand) if hand is not None else None
-            tracking, p_camera = self.filter.step(frame.stamp_s, measured)
+            # smoothed along the table's axes: its normal, where the depth noise goes, harder
+            R_target_camera = marker.X_camera_target[:3, :3].T if marker.X_camera_target is not None else None
+            tracking, p_camera = self.filter.step(frame.stamp_s, measured, R_target_camera)
         if tracking is TrackingState.lost:
             self._direction_camera = None
         obs = FingertipObservation(frame.number, frame.stamp_s, tracking, p_camera, None, None, None,

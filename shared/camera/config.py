@@ -56,11 +56,14 @@ class TrackingConfig(BaseModel):
     max_predicted_frames: int = Field(6, ge=0, le=60, description="Kalman bridges dropouts up to this long.")
     min_cutoff_hz: float = Field(0.5, gt=0, le=30, description="One Euro: the cut-off of a point held still.")
     beta: float = Field(300.0, ge=0, le=10000, description=(
-        "One Euro: the cut-off's rise per m/s (300: 30 Hz at 0.1 m/s, where a 5-frame average lagged 5 mm). "
-        "Chosen on a tuning hand between a steady held point and a moving one that does not lag (the teaching "
-        "service averages held points and smooths paths afterwards): per-frame jitter 0.65 mm, a traced "
-        "circle 1.9 mm RMS per frame; 100 and 0.3 Hz below gave 0.46 mm and 3.0 mm."))
+        "One Euro: the cut-off's rise per m/s (300: 30 Hz at 0.1 m/s, where a 5-frame average lagged 5 mm)."))
     d_cutoff_hz: float = Field(0.3, gt=0, le=30, description="One Euro: the cut-off of the speed estimate.")
+    normal: tuple[float, float, float] | None = Field(None, description=(
+        "One Euro's (min_cutoff_hz, beta, d_cutoff_hz) along the third axis of the frame the point is smoothed "
+        "in: the table's normal when the caller gives the table's axes (the teaching camera, once it sees the "
+        "marker), else the camera's depth axis. Depth noise goes mostly along it, and motion on a table mostly "
+        "across it, so it can be smoothed harder without lagging a path traced on the table. None: as the "
+        "other two axes."))
     border_px: float = Field(12.0, ge=0, le=200, description=(
         "A fingertip or its joint (landmarks 8, 7) this close to the image edge, or beyond it, is lost: "
         "MediaPipe goes on placing landmarks of a finger that left the image, confidently and wrongly."))

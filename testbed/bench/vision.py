@@ -24,11 +24,12 @@ from pathlib import Path
 import numpy as np
 
 from services.vision.calibration import Calibrator, FingerProfile
-from services.vision.config import MarkerConfig
+from services.vision.config import MarkerConfig, VisionSettings
 from services.vision.pipeline import FingertipPipeline
-from shared.camera.config import FilterConfig, SourceConfig, TrackingConfig
+from shared.camera.config import FilterConfig, SourceConfig
 from shared.camera.hands import hand_tracker
 from shared.camera.source import RealSenseSource
+from shared.config import load_settings
 from shared.messages import TrackingState
 from testbed.bench import Metric, percentile
 from testbed.vision import scenarios as S
@@ -40,6 +41,7 @@ from testbed.vision.variety import evaluation_hands, varied_scene
 POINTINGS = 10
 HOLD, APPROACH, SETTLE = 14, 8, 6
 PERIOD_MS = 1000 / 30
+TRACKING = load_settings(VisionSettings).tracking  # what the service runs: config/vision.yaml
 MAX_PITCH_RAD = 0.35  # a finger pointing down toward the table by up to 20°
 
 
@@ -47,7 +49,7 @@ def _run(path: Path, tracker, profile: FingerProfile, filters: FilterConfig, cal
     truth = json.loads(path.with_suffix(".truth.json").read_text())["frames"]
     source = RealSenseSource(SourceConfig(path=path, real_time=False), filters)
     source.open()
-    pipeline = FingertipPipeline(source.intrinsics, tracker, MarkerConfig(), TrackingConfig(), profile)
+    pipeline = FingertipPipeline(source.intrinsics, tracker, MarkerConfig(), TRACKING, profile)
     calibrator = Calibrator(profile.user, S.CALIBRATION_REFERENCE, 10)
     rows = []
     for frame in _read_ahead(source.frames()):
@@ -183,7 +185,7 @@ def _e2e_ms(recording: Path, profiles: Path) -> list[float]:
 def run() -> list[Metric]:
     rng = np.random.default_rng(2024)
     filters = FilterConfig()
-    tracker = hand_tracker(TrackingConfig())
+    tracker = hand_tracker(TRACKING)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         sc = scene(DEFAULT_HAND, seed=31)
