@@ -5,6 +5,7 @@ take_point:
   frames: 10          # stable tracked frames averaged into one point
   stable_mm: 3.0
   timeout_s: 3.0
+  max_move_mm: 20.0  # a take the finger leaves (for the next point) before it held still is refused
 spline:
   outlier_mm: 4.0
   smoothing_frames: 9

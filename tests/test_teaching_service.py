@@ -177,3 +177,14 @@ def test_take_point_given_twice_in_quick_succession_keeps_both_points(teaching):
     done = teaching.progress(lambda p: p.command == "take_point" and p.ok and len(p.objects) == 2)
     assert np.allclose(done.objects[0].points[0], [0.02, -0.1, 0.012], atol=0.0005)
     assert np.allclose(done.objects[1].points[0], [0.06, -0.1, 0.012], atol=0.0005)
+
+
+def test_a_take_the_finger_leaves_before_holding_still_is_refused_not_taken_elsewhere(teaching):
+    """The finger never held still where 'take point' was said, then held still 50 mm on: that spot is
+    not the point meant, so nothing is taken there."""
+    teaching.say("teaching mode")
+    shaky = teaching.frames([[0.02 + 0.004 * (-1) ** i, -0.1, 0.012] for i in range(8)])
+    teaching.frames(noisy([0.07, -0.1, 0.012], 15))
+    teaching.given("take point", shaky[0])
+    refused = teaching.progress(lambda p: p.command == "take_point" and not p.ok)
+    assert "did not hold still" in refused.feedback and "moved on" in refused.feedback and refused.objects == []

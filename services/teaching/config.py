@@ -9,6 +9,9 @@ class TakePoint(BaseModel):
     frames: int = Field(10, ge=1, le=120, description="Stable tracked frames averaged into one point.")
     stable_mm: float = Field(3.0, gt=0, le=50, description="Every averaged frame within this of their mean.")
     timeout_s: float = Field(3.0, gt=0, le=30)
+    max_move_mm: float = Field(20.0, gt=0, le=500, description=(
+        "A take whose fingertip goes this far from where it was when 'take point' was said, before it holds "
+        "still, is refused: the finger went on to another spot, and that spot is not the one meant."))
 
 
 class SplineProcessing(BaseModel):

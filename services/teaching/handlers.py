@@ -39,6 +39,7 @@ class PendingTake:
     given_at: float  # UNIX s, when it was said
     deadline: float  # monotonic s
     window: list[FingertipPose] = field(default_factory=list)
+    anchor: np.ndarray | None = None  # where the fingertip was when it was said (the first tracked frame)
 
 
 @dataclass
@@ -191,6 +192,14 @@ class TeachingService(ModeService):
             return True
         if pose.tracking is not TrackingState.tracked:
             return False  # a predicted frame is not a measurement
+        # a point is where the finger was when it was said, never one it went on to (the next point's)
+        p = np.asarray(pose.p_target)
+        take.anchor = p if take.anchor is None else take.anchor
+        if np.linalg.norm(p - take.anchor) * 1000 > cfg.max_move_mm:
+            self._publish(Command.take_point, False, "no point taken: the fingertip did not hold still for "
+                          f"{cfg.frames} frames where 'take point' was said and moved on; hold it on the point "
+                          "and say 'take point' again")
+            return True
         take.window = (take.window + [pose])[-cfg.frames:]
         if len(take.window) < cfg.frames:
             return False
