@@ -58,7 +58,9 @@ def test_a_circle_traced_on_the_table_is_not_lagged_by_the_normals_smoothing():
 
 def test_axes_that_turn_do_not_make_the_point_jump():
     """The marker found (or the camera bumped) mid-track: the smoothing goes on from where it was."""
-    held = np.tile([0.0, 0.0, 0.5], (60, 1)) @ TILT
+    # a little noise: the smoothed point then differs from the latest measurement, which a restarted
+    # smoothing would jump to (0.28 mm here)
+    held = (np.tile([0.0, 0.0, 0.5], (60, 1)) + np.random.default_rng(4).normal(0, 0.0002, (60, 3))) @ TILT
     f = teaching_filter()
     before = run(f, held[:30])  # camera axes: no marker yet
     state, after = f.step(30 / FPS, held[30], TILT)
