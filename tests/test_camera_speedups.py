@@ -144,20 +144,25 @@ def test_a_lens_the_mapping_does_not_model_is_refused():
 
 def test_the_followed_landmarks_are_mediapipes(recording):
     """Frame by frame, MediaPipe in VIDEO mode and the LiteRT tracker see the same hand, and neither finds
-    one that the other does not. Where the hand is found (each tracker's palm detector), the landmarks lie
-    within a few pixels of MediaPipe's (measured: 1.5 px); followed, they come within a fraction of a pixel
-    in a few frames (measured: 0.9, 0.7, 0.3, 0.2 px, then under 0.1) and stay there while the hand moves
-    across the table."""
+    one that the other does not, except that the LiteRT tracker reports a hand from the frame after the one
+    its palm was found in (a palm and its landmarks in one frame take longer than a camera period). Where
+    the hand is found (each tracker's palm detector), the landmarks lie within a few pixels of MediaPipe's
+    (measured: 1.5 px); followed, they come within a fraction of a pixel in a few frames (measured: 0.9,
+    0.7, 0.3, 0.2 px, then under 0.1) and stay there while the hand moves across the table."""
     cfg = TrackingConfig()
     reference = MediaPipeHandTracker(cfg.model_path, cfg.min_detection_confidence, cfg.min_tracking_confidence)
     followed = LandmarkModelTracker(cfg.model_path, cfg.min_detection_confidence, cfg.min_tracking_confidence)
     source = RealSenseSource(SourceConfig(path=recording.path, real_time=False), FilterConfig())
-    tips, compared, since_found = [], 0, 0
+    tips, compared, since_found, first_frames = [], 0, 0, 0
     for frame in source.frames():
         stamp_ms = int(frame.stamp_s * 1000)
         a, b = reference.detect(frame.color, stamp_ms), followed.detect(frame.color, stamp_ms)
-        assert (a is None) == (b is None), f"frame {frame.number}: found by one tracker only"
         since_found = since_found + 1 if a is not None else 0
+        if since_found == 1:  # the palm is found in this frame: its hand is reported in the next
+            assert b is None, f"frame {frame.number}: landmarks in the frame the palm was found in"
+            first_frames += 1
+            continue
+        assert (a is None) == (b is None), f"frame {frame.number}: found by one tracker only"
         if a is not None:
             compared += 1
             np.testing.assert_allclose(b.pixels, a.pixels, atol=3.0 if since_found <= 4 else 0.5)
@@ -166,22 +171,26 @@ def test_the_followed_landmarks_are_mediapipes(recording):
     source.close()
     reference.close()
     followed.close()
-    assert compared >= 45
+    assert compared >= 45 and first_frames >= 1
     assert np.ptp(np.array(tips), axis=0).max() > 80, "the hand moved across the image"
 
 
 def test_the_lite_landmark_model_follows_the_same_hand(recording):
-    """The lite model (an option: 6 ms against 11) finds the hand on the same frames as MediaPipe and puts
-    the index fingertip and its joint within a few pixels of it; the apex is then found from the image."""
+    """The lite model (an option: 6 ms against 11) finds the hand on the same frames as MediaPipe (from the
+    frame after its palm's, as the full one) and puts the index fingertip and its joint within a few pixels
+    of it; the apex is then found from the image."""
     cfg = TrackingConfig(landmark_model="lite")
     reference = MediaPipeHandTracker(cfg.model_path, cfg.min_detection_confidence, cfg.min_tracking_confidence)
     lite = LandmarkModelTracker(cfg.model_path, cfg.min_detection_confidence, cfg.min_tracking_confidence,
                                 model="lite")
     source = RealSenseSource(SourceConfig(path=recording.path, real_time=False), FilterConfig())
-    offsets = []
+    offsets, since_found = [], 0
     for frame in source.frames():
         stamp_ms = int(frame.stamp_s * 1000)
         a, b = reference.detect(frame.color, stamp_ms), lite.detect(frame.color, stamp_ms)
+        since_found = since_found + 1 if a is not None else 0
+        if since_found == 1:  # the palm's frame: its hand comes in the next
+            continue
         assert (a is None) == (b is None), f"frame {frame.number}: found by one tracker only"
         if a is not None:
             offsets.append(np.linalg.norm(b.pixels[[INDEX_DIP, INDEX_TIP]] - a.pixels[[INDEX_DIP, INDEX_TIP]], axis=1))

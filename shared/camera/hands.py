@@ -162,7 +162,12 @@ class LandmarkModelTracker:
     rectangle the last frame's landmarks give. Why: MediaPipe runs the landmark model on one core with its
     graph around it, 18-26 ms a frame on this 2-core machine, and takes ~47 ms to find a hand; here the
     landmark model takes 9-13 ms on `threads` cores, and its landmarks are MediaPipe's within 0.06 px (p95,
-    measured on the demo recording)."""
+    measured on the demo recording).
+
+    Unlike MediaPipe, a palm found in one frame gets its landmarks in the next: the palm detector (~16 ms)
+    and the landmark model (~10 ms) with the fingertip's geometry after them took longer than a camera
+    period (~35 ms), so each frame a hand was found in was one a live camera dropped. The hand is reported
+    a frame (33 ms) later; the palm's rectangle, the hand's box more than doubled, still holds it."""
 
     SIZE = 224  # the landmark model's input, px (both models)
     RECT_LANDMARKS = (0, 1, 2, 3, 5, 6, 9, 10, 13, 14, 17, 18)  # the palm and the finger bases frame the hand
@@ -195,18 +200,24 @@ class LandmarkModelTracker:
         self.min_tracking = min_tracking
         self.roi = roi
         self._followed: np.ndarray | None = None  # last frame's landmarks, px
+        self._palm_found: tuple[np.ndarray, tuple[int, ...]] | None = None  # last frame's palm: rectangle, view
 
     def detect(self, rgb: np.ndarray, stamp_ms: int) -> HandLandmarks | None:
-        if self._followed is None:
-            hand = self._find(rgb)
-        else:
+        hand = None
+        if self._followed is not None:
             height, width = rgb.shape[:2]
             hand = self._hand_in(rgb, self._rect(self._followed), (0, 0, width, height))
+        elif self._palm_found is not None:
+            hand = self._hand_in(rgb, *self._palm_found)
+            self._palm_found = None
+        else:
+            self._palm_found = self._find_palm(rgb)
         self._followed = hand.pixels if hand is not None else None
         return hand
 
-    def _find(self, rgb: np.ndarray) -> HandLandmarks | None:
-        """A hand in the region of interest: the palm, the hand's rectangle from it, its landmarks there."""
+    def _find_palm(self, rgb: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]] | None:
+        """A palm in the region of interest: the hand's rectangle from it (model input px → image px) and the
+        region; None without one."""
         x0, y0, x1, y1 = region_of_interest(self.roi, rgb.shape)
         side = max(x1 - x0, y1 - y0)
         square = rgb[y0:y1, x0:x1]
@@ -221,7 +232,7 @@ class LandmarkModelTracker:
         angle = np.pi / 2 - np.arctan2(keypoints[0, 1] - keypoints[2, 1], keypoints[2, 0] - keypoints[0, 0])
         turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
         centre = box[:2] + turn @ [0.0, self.PALM_SHIFT_Y * box[3]] + [x0, y0]
-        return self._hand_in(rgb, self._affine(centre, turn, max(box[2], box[3]) * self.PALM_SCALE), (x0, y0, x1, y1))
+        return self._affine(centre, turn, max(box[2], box[3]) * self.PALM_SCALE), (x0, y0, x1, y1)
 
     def _hand_in(self, rgb: np.ndarray, tensor_to_image: np.ndarray, view: tuple[int, ...]) -> HandLandmarks | None:
         crop = cv2.warpAffine(rgb, tensor_to_image, (self.SIZE, self.SIZE),
