@@ -5,15 +5,19 @@ audio:
   path: null
   real_time: true
 vad:
-  aggressiveness: 2
+  detector: silero          # silero (Silero VAD, made for speech in noise) or webrtc (webrtcvad + a noise floor)
+  silero_threshold: 0.5
+  aggressiveness: 2         # webrtc only
   preroll_ms: 300           # audio kept from before speech starts
   hangover_ms: 400          # silence that ends an utterance
   max_utterance_s: 6        # longer speech is chatter, not a command
-  # where people talk behind the user (babble): 4, 10 and 0.2 (costs accuracy in loud steady noise, see
-  # services/voice/config.py); null/0: off
-  start_above_noise_db: null  # babble starts no utterance
-  end_below_peak_db: null     # ... nor holds one open: frames this far under the speech's peak are silence
-  end_voiced_fraction: 0      # an utterance ends when at most this share of the last hangover was voiced
+  # people talking behind the user (babble): with silero these apply only while most of the last ~5 s was
+  # speech (babble_when_heard); with webrtc always, and they cost accuracy in loud steady noise there
+  # (services/voice/config.py); null/0: off
+  babble_when_heard: true
+  start_above_noise_db: 6     # babble starts no utterance
+  end_below_peak_db: 8        # ... nor holds one open: frames this far under the speech's peak are silence
+  end_voiced_fraction: 0.2    # an utterance ends when at most this share of the last hangover was voiced
   push_to_talk: false       # listen only while the GUI/keyboard talk button is held
 engine:
   kind: whisper             # whisper (faster-whisper) or pocketsphinx (light, grammar-based)

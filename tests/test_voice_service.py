@@ -1,5 +1,5 @@
-"""Speech to intents for real: synthetic voices, webrtcvad endpointing, the bundled Whisper model, and the
-voice service as a process driving the FSM over the real broker."""
+"""Speech to intents for real: synthetic voices, Silero VAD and webrtcvad endpointing, the bundled Whisper
+model, and the voice service as a process driving the FSM over the real broker."""
 
 import os
 import subprocess
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from services.voice.audio import read_wav
-from services.voice.config import EngineConfig, VadConfig
+from services.voice.config import EngineConfig, VadConfig, VadDetector
 from services.voice.engines import WhisperEngine
 from services.voice.nlu import Outcome, Understander
 from services.voice.vad import Endpointer
@@ -33,7 +33,9 @@ def whisper():
     return WhisperEngine(EngineConfig(), load_vocabulary())
 
 
-BABBLE_VAD = VadConfig(start_above_noise_db=4.0, end_below_peak_db=10.0, end_voiced_fraction=0.2)
+# webrtcvad with the babble settings it was first tuned with; the default is Silero with its own
+WEBRTC_BABBLE_VAD = VadConfig(detector=VadDetector.webrtc, start_above_noise_db=4.0, end_below_peak_db=10.0,
+                              end_voiced_fraction=0.2)
 
 
 def three_people_talking(audio_dir) -> list[np.ndarray]:
@@ -170,28 +172,33 @@ def test_babble_that_never_pauses_is_reported_too_noisy_and_the_next_command_sti
     assert sum(u.too_long for u in utterances) <= 2, "reported once per stretch of noise, not every frame"
 
 
-def test_a_command_in_front_of_babble_ends_with_the_command_not_with_the_babble(audio_dir):
+@pytest.mark.parametrize("cfg", [VadConfig(), WEBRTC_BABBLE_VAD], ids=["silero", "webrtc"])
+def test_a_command_in_front_of_babble_ends_with_the_command_not_with_the_babble(audio_dir, cfg):
     """With the babble settings (vad.start_above_noise_db, end_below_peak_db, end_voiced_fraction; without
     them the babble starts an utterance before the command that runs on until cut as too long). Three
-    people talk behind the user, 10 dB under the command, on and on: the utterance ends within the
-    hangover (plus a little) of the command's end, instead of running on with the babble until it is cut
-    as too long, and the babble alone starts hardly anything."""
+    people talk behind the user, 10 dB under the command, on and on, from 8 s before it (with Silero the
+    settings apply once the babble has been heard: the first seconds of it are reported too noisy): the
+    utterance ends within the hangover (plus a little) of the command's end, instead of running on with
+    the babble until it is cut as too long, and the babble alone starts hardly anything."""
     voices = [v.astype(np.float64) for v in three_people_talking(audio_dir)]
     command = spoken("take point", audio_dir).astype(np.float64)
-    lead, length = 3 * RATE, 12 * RATE
+    lead, length = 8 * RATE, 16 * RATE
     babble = sum(np.resize(v, length) for v in voices)
     level = np.sqrt(np.mean(command[np.abs(command) > 0.02 * np.abs(command).max()] ** 2))
     samples = babble * level / np.sqrt(np.mean(babble ** 2)) / 10 ** (10 / 20)
     samples[lead:lead + len(command)] += command
     loud = np.nonzero(np.abs(command) > 0.02 * np.abs(command).max())[0]
     said_to = (lead + loud[-1]) / RATE
-    assert Endpointer(VadConfig()).above_noise is None, "off by default"
-    cfg = BABBLE_VAD
+    without = cfg.model_copy(update={"start_above_noise_db": None, "end_below_peak_db": None,
+                                     "end_voiced_fraction": 0.0})
+    babbled = np.clip(samples, -32768, 32767).astype(np.int16)
+    assert not [u for u in Endpointer(without).utterances(frames_of(babbled))
+                if u.spoken_from <= said_to <= u.spoken_to and not u.too_long], "the settings are what does it"
     utterances = list(Endpointer(cfg).utterances(frames_of(np.clip(samples, -32768, 32767).astype(np.int16))))
     heard = [u for u in utterances if u.spoken_from <= said_to <= u.spoken_to + cfg.hangover_ms / 1000]
     assert len(heard) == 1 and not heard[0].too_long, utterances
     assert heard[0].spoken_to - said_to < 0.5, f"ended {heard[0].spoken_to - said_to:.2f} s after the command"
-    assert len(utterances) <= 3, [(u.spoken_from, u.spoken_to, u.too_long) for u in utterances]
+    assert len(utterances) <= 4, [(u.spoken_from, u.spoken_to, u.too_long) for u in utterances]
 
 
 def test_commands_said_in_quick_succession_in_a_quiet_room_are_each_heard(audio_dir):
@@ -200,6 +207,58 @@ def test_commands_said_in_quick_succession_in_a_quiet_room_are_each_heard(audio_
     texts = ["take point", "stop", "take point", "go home", "take point", "stop"]
     gap = np.zeros(int(0.45 * RATE), np.int16)
     samples = np.concatenate([np.zeros(RATE // 2, np.int16)] + [p for t in texts for p in (spoken(t, audio_dir), gap)])
-    for cfg in (VadConfig(), BABBLE_VAD):
+    for cfg in (VadConfig(), WEBRTC_BABBLE_VAD):
         utterances = [u for u in Endpointer(cfg).utterances(frames_of(samples)) if not u.too_long]
         assert len(utterances) == len(texts), [(u.spoken_from, u.spoken_to) for u in utterances]
+
+
+def _in_noise(command: np.ndarray, kind: str, snr_db: float, lead_s: float,
+              seed: int = 3) -> tuple[np.ndarray, float, float]:
+    """The command (a clip with its own silence around it) after lead_s of a noise that goes on, snr_db under
+    it; and when its sound starts and ends (s)."""
+    from testbed.voice.synth import noise
+
+    command = command.astype(np.float64)
+    loud = np.nonzero(np.abs(command) > 0.02 * np.abs(command).max())[0]
+    level = np.sqrt(np.mean(command[loud[0]:loud[-1]] ** 2))
+    lead = int(lead_s * RATE)
+    samples = noise(kind, lead_s + len(command) / RATE + 1.5, seed) * level / 10 ** (snr_db / 20)
+    samples[lead:lead + len(command)] += command
+    return np.clip(samples, -32768, 32767).astype(np.int16), (lead + loud[0]) / RATE, (lead + loud[-1]) / RATE
+
+
+@pytest.mark.parametrize("kind", ["whitenoise", "machine"])
+def test_silero_hears_a_short_command_in_steady_noise_and_nothing_in_the_noise_alone(audio_dir, kind):
+    """The default detector (Silero VAD): 'stop' 10 dB over white noise or a machine's hum and strikes, after
+    8 s of that noise, is one utterance that holds all of it; the noise alone starts none. webrtcvad with
+    its noise floor, the default before, starts utterances in this machine noise."""
+    cfg = VadConfig()
+    assert cfg.detector is VadDetector.silero
+    samples, said_from, said_to = _in_noise(spoken("stop", audio_dir), kind, 10.0, lead_s=8.0)
+    utterances = list(Endpointer(cfg).utterances(frames_of(samples)))
+    assert len(utterances) == 1 and not utterances[0].too_long, [(u.spoken_from, u.spoken_to) for u in utterances]
+    u = utterances[0]
+    # Silero takes a few windows to be sure (measured: 0.13 s into the 's'); the pre-roll holds what came before
+    assert said_from - 0.05 < u.spoken_from < said_from + cfg.preroll_ms / 1000 - 0.1, (said_from, u.spoken_from)
+    # its last voiced frame may be before the quiet 'p'; the audio goes on for the hangover after it
+    assert said_to - 0.15 < u.spoken_to < said_to + 0.3, (said_to, u.spoken_to)
+    assert len(u.audio) / RATE > said_to - said_from + cfg.hangover_ms / 1000
+    alone = samples[:int(7.5 * RATE)]
+    assert not list(Endpointer(cfg).utterances(frames_of(alone)))
+    if kind == "machine":
+        before = VadConfig(detector=VadDetector.webrtc, start_above_noise_db=None, end_below_peak_db=None,
+                           end_voiced_fraction=0.0)
+        assert list(Endpointer(before).utterances(frames_of(alone)))
+
+
+def test_the_babble_rules_apply_only_while_people_talk_behind_the_user(audio_dir):
+    """With Silero the babble settings apply once most of the last ~5 s was speech: in a quiet room or steady
+    noise they are off (they cut commands at weak syllables there), behind talking people they are on."""
+    voices = [v.astype(np.float64) for v in three_people_talking(audio_dir)]
+    babble = sum(np.resize(v, 8 * RATE) for v in voices)
+    babble = (babble * 1000 / np.sqrt(np.mean(babble ** 2))).astype(np.int16)
+    white, _, _ = _in_noise(spoken("stop", audio_dir), "whitenoise", 10.0, lead_s=8.0)
+    for samples, behind in ((babble, True), (white[:8 * RATE], False)):
+        endpointer = Endpointer(VadConfig())
+        list(endpointer.utterances(frames_of(samples)))
+        assert endpointer.babble_behind() is behind

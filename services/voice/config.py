@@ -30,8 +30,23 @@ class AudioConfig(BaseModel):
         return self
 
 
+class VadDetector(StrEnum):
+    silero = "silero"  # Silero VAD (faster-whisper's ONNX model)
+    webrtc = "webrtc"  # webrtcvad with a noise floor, and the babble settings below
+
+
 class VadConfig(BaseModel):
     model_config = ConfigDict(extra="forbid")
+    detector: VadDetector = Field(VadDetector.silero, description=(
+        "What decides speech or not, frame by frame. Silero, on the tuning voices with 10 s of the noise heard "
+        "first: commands cut right at 10 dB white noise 0.99 → 1.0, babble 0.04 → 0.81, utterances started "
+        "by babble or machine noise alone 1.8 → 0.1 a clip."))
+    silero_threshold: float = Field(0.5, gt=0, lt=1, description=(
+        "Silero: a frame is speech from this probability on (0.15 less inside an utterance)."))
+    babble_when_heard: bool = Field(True, description=(
+        "Silero: the three babble settings below apply only while most of the last ~5 s was speech (people "
+        "talking behind the user), so that in quiet or steady noise they cut no command at a weak syllable. "
+        "webrtcvad cannot tell babble from the user: with it they always apply when set."))
     aggressiveness: int = Field(2, ge=0, le=3, description="webrtcvad: 3 is the most eager to call audio noise.")
     frame_ms: int = Field(30, description="10, 20 or 30 ms frames.")
     preroll_ms: int = Field(300, ge=0, description="Audio kept from before speech starts (first syllables).")
@@ -40,18 +55,20 @@ class VadConfig(BaseModel):
     min_speech_ms: int = Field(100, ge=0, description=(
         "Shorter bursts are noise. 200 dropped 'stop', 'no' and 'end' in noise (6 of 7 'stop's at 10 dB white)."))
     max_utterance_s: float = Field(6.0, gt=0, description="Commands are short: longer speech is chatter.")
-    end_below_peak_db: float | None = Field(None, gt=0, le=40, description=(
+    # the babble settings: on the tuning voices, with Silero and babble_when_heard, 6 / 8 / 0.2 cut 81 % of
+    # commands in 10 dB babble right (4 / 10 / 0.2: 54 %, 8 / 8: 78 %, 10 / 8: 64 %, 6 / 6: 74 %)
+    start_above_noise_db: float | None = Field(6.0, gt=0, le=30, description=(
+        "An utterance starts only on frames this far above the noise's median energy over the last ~3 s: "
+        "babble, which is speech, starts none. None: off."))
+    end_below_peak_db: float | None = Field(8.0, gt=0, le=40, description=(
         "Within an utterance a frame this far below the utterance's recent peak counts as silence: speech in "
         "front of babble ends although the babble behind it goes on. None: off."))
-    start_above_noise_db: float | None = Field(None, gt=0, le=30, description=(
-        "An utterance starts only on frames this far above the noise's median energy over the last ~3 s: "
-        "babble, which is speech, starts none. None: off (the floor alone)."))
-    end_voiced_fraction: float = Field(0.0, ge=0, lt=1, description=(
-        "An utterance ends when at most this fraction of the last hangover_ms was voiced (0: all of it "
-        "silent). Above 0, stray loud frames of noise behind the speech do not hold the utterance open. "
-        "Off by default. The three together (4 dB, 10 dB, 0.2), on the tuning voices: 10 dB babble 25 % → "
-        "44 % of commands right, but 10 dB white 73.5 % → 71.5 %, 5 dB steady noise 72 % → 65 % and wrong "
-        "commands 0.4 % → 0.9 %: for a cell where people talk, not where machines are loud."))
+    end_voiced_fraction: float = Field(0.2, ge=0, lt=1, description=(
+        "An utterance ends when at most this fraction of the last hangover_ms was voiced (0: only when all of "
+        "it was silent): stray loud frames of babble behind the speech do not hold the utterance open. With "
+        "webrtcvad, where they always apply, the three (4 dB, 10 dB, 0.2) measured on the tuning voices: "
+        "10 dB babble 25 % → 44 % of commands right, but 10 dB white 73.5 % → 71.5 %, 5 dB steady noise "
+        "72 % → 65 % and wrong commands 0.4 % → 0.9 %: there, for a cell where people talk only."))
     push_to_talk: bool = Field(False, description="Listen only while the GUI/keyboard holds the talk button.")
 
 

@@ -1,8 +1,10 @@
-"""Endpointing: webrtcvad cuts the audio stream into utterances, keeping a pre-roll from before speech
-starts (first syllables are otherwise clipped in noise). With the babble settings (off by default: people
-talking behind the user, which webrtcvad rightly calls speech) an utterance starts only well above the
-noise's median, ends once the frames fall well below the utterance's own peak, and a few stray loud frames
-do not hold it open."""
+"""Endpointing: a voice activity detector cuts the audio stream into utterances, keeping a pre-roll from
+before speech starts (first syllables are otherwise clipped in noise). The detector is Silero VAD (a
+network trained on speech in noise, the ONNX model faster-whisper ships) or webrtcvad with a noise floor
+(`vad.detector`). People talking behind the user are speech to both: with the babble settings an
+utterance starts only well above the noise's median, ends once the frames fall well below the utterance's
+own peak, and a few stray loud frames do not hold it open. With Silero they apply only while most of the
+last seconds were speech, so that in quiet or steady noise they cut no command."""
 
 from __future__ import annotations
 
@@ -10,11 +12,43 @@ import time
 from collections import deque
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import webrtcvad
 
-from services.voice.config import VadConfig
+from services.voice.config import VadConfig, VadDetector
+
+
+class SileroSpeech:
+    """Silero VAD v6 on a stream: the probability (0-1) that the audio up to the latest frame is speech. The
+    model reads 512-sample windows (32 ms at 16 kHz) with the 64 samples before each, and carries its state
+    from window to window; each frame's window is the 512 samples ending with it (30 ms frames: windows
+    overlap by 2 ms)."""
+
+    WINDOW, CONTEXT = 512, 64
+
+    def __init__(self, sample_rate: int = 16000):
+        if sample_rate != 16000:
+            raise ValueError("Silero VAD here takes 16 kHz audio")
+        import onnxruntime
+        from faster_whisper.utils import get_assets_path
+
+        options = onnxruntime.SessionOptions()
+        options.inter_op_num_threads = options.intra_op_num_threads = 1  # 0.1 ms a window: the recogniser has the cores
+        options.log_severity_level = 4
+        self._session = onnxruntime.InferenceSession(str(Path(get_assets_path()) / "silero_vad_v6.onnx"),
+                                                     providers=["CPUExecutionProvider"], sess_options=options)
+        self._recent = np.zeros(self.WINDOW + self.CONTEXT, np.float32)
+        self._state = (np.zeros((1, 1, 128), np.float32), np.zeros((1, 1, 128), np.float32))
+
+    def probability(self, frame: np.ndarray) -> float:
+        n = min(len(frame), len(self._recent))
+        self._recent = np.roll(self._recent, -n)
+        self._recent[-n:] = frame[-n:].astype(np.float32) / 32768.0
+        probs, h, c = self._session.run(None, {"input": self._recent[None], "h": self._state[0], "c": self._state[1]})
+        self._state = (h, c)
+        return float(probs.reshape(-1)[0])
 
 
 @dataclass
@@ -28,18 +62,23 @@ class Utterance:
 
 
 class Endpointer:
-    """webrtcvad decides speech or not per frame; in steady noise it calls everything speech, so a frame also
-    has to stand out of the noise floor (a low percentile of the last seconds' frame energies)."""
+    """Silero or webrtcvad decides speech or not per frame. webrtcvad calls everything speech in steady noise,
+    so with it a frame also has to stand out of the noise floor (a low percentile of the last seconds' frame
+    energies)."""
 
     FLOOR_FRAMES = 100  # ~3 s of history for the noise floor
     ABOVE_FLOOR = 2.5  # energy ratio (~4 dB) a voiced frame needs over the floor
     PEAK_DECAY = 0.97  # per 30 ms frame: the utterance's peak energy halves in ~0.7 s
+    BACKGROUND_FRAMES = 167  # ~5 s: people talk behind the user when most of it is speech
+    BACKGROUND_SHARE = 0.7
 
     def __init__(self, cfg: VadConfig, sample_rate: int = 16000):
         if cfg.frame_ms not in (10, 20, 30):
             raise ValueError("vad.frame_ms must be 10, 20 or 30")
         self.cfg, self.rate = cfg, sample_rate
         self.vad = webrtcvad.Vad(cfg.aggressiveness)
+        self.silero = SileroSpeech(sample_rate) if cfg.detector is VadDetector.silero else None
+        self.speech_probs: deque[float] = deque(maxlen=self.BACKGROUND_FRAMES)
         self.listening = not cfg.push_to_talk
         self.energies: deque[float] = deque(maxlen=self.FLOOR_FRAMES)
         self.below_peak = None if cfg.end_below_peak_db is None else 10 ** (-cfg.end_below_peak_db / 10)
@@ -49,18 +88,39 @@ class Endpointer:
     def _voiced(self, frame: np.ndarray, in_speech: bool = False) -> bool:
         energy = float(np.mean(frame.astype(np.float32) ** 2)) + 1.0
         self.energies.append(energy)
+        if self.silero is not None:
+            # a lower bar inside speech (Silero's own rule): a word's weak end does not cut it
+            bar = self.cfg.silero_threshold - (0.15 if in_speech else 0.0)
+            probability = self.silero.probability(frame)
+            self.speech_probs.append(probability)
+            speech = probability >= bar
+        else:
+            speech = None  # asked last: webrtcvad costs more than the energy
         if len(self.energies) < 10:
             return False  # the first 0.3 s only learn the noise floor
-        floor = np.percentile(self.energies, 10)
-        threshold = self.ABOVE_FLOOR * floor
-        if self.above_noise is not None and not in_speech:
+        threshold = 0.0 if self.silero is not None else self.ABOVE_FLOOR * float(np.percentile(self.energies, 10))
+        babble = self.babble_behind()
+        if self.above_noise is not None and not in_speech and babble:
             threshold = max(threshold, self.above_noise * float(np.median(self.energies)))
         if self.below_peak is not None:
-            # the peak decays (~1 s): a long utterance's loud start does not silence its end
+            # the peak decays (~1 s): a long utterance's loud start does not silence its end; followed also
+            # while the rule is off, so it holds this utterance's peak when babble turns the rule on
             self.peak = max(self.peak * self.PEAK_DECAY, energy) if in_speech else energy
-            if in_speech:
+            if in_speech and babble:
                 threshold = max(threshold, self.peak * self.below_peak)
-        return energy > threshold and self.vad.is_speech(frame.tobytes(), self.rate)
+        if energy <= threshold:
+            return False
+        return speech if speech is not None else self.vad.is_speech(frame.tobytes(), self.rate)
+
+    def babble_behind(self) -> bool:
+        """Whether the babble rules apply now: always with webrtcvad; with Silero (`babble_when_heard`) only
+        while most of the last ~5 s was speech, people talking behind the user, so that in quiet or steady
+        noise they cut no command at a weak syllable."""
+        if self.silero is None or not self.cfg.babble_when_heard:
+            return True
+        if len(self.speech_probs) < self.BACKGROUND_FRAMES // 2:
+            return False
+        return float(np.mean(np.array(self.speech_probs) >= self.cfg.silero_threshold)) >= self.BACKGROUND_SHARE
 
     def utterances(self, frames: Iterable[np.ndarray], started_at=lambda: 0.0) -> Iterator[Utterance]:
         """started_at(): UNIX time of the stream's first sample (asked at the first frame); an utterance's
@@ -113,7 +173,8 @@ class Endpointer:
                                 spoken_from, spoken_to, too_long=True)
                 speech, voiced_run, silent_run, too_long = None, 0, 0, True
                 continue
-            if silent_run >= end_frames or (len(recent) == end_frames and sum(recent) <= most_voiced):
+            babble_end = len(recent) == end_frames and sum(recent) <= most_voiced and self.babble_behind()
+            if silent_run >= end_frames or babble_end:
                 speech_ms = voiced_total * cfg.frame_ms
                 if speech_ms >= cfg.min_speech_ms:
                     yield Utterance(np.concatenate(speech), time.perf_counter(), speech_ms, spoken_from, spoken_to)

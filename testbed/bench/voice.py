@@ -13,11 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from services.voice.audio import read_wav
-from services.voice.config import EngineConfig, EngineKind, VadConfig
+from services.voice.config import EngineConfig, EngineKind, VadConfig, VoiceSettings
 from services.voice.engines import make_recognizer
 from services.voice.nlu import Outcome, Understander
 from services.voice.vad import Endpointer
 from shared.commands import Command
+from shared.config import load_settings
 from shared.vocabulary import load_vocabulary
 from testbed.bench import Metric, percentile
 from testbed.voice.synth import RATE, VOICES, build, build_unseen
@@ -25,8 +26,19 @@ from testbed.voice.synth import RATE, VOICES, build, build_unseen
 BENCH_VOICES = [VOICES[0], VOICES[1], VOICES[2], VOICES[4]]  # espeak us/gb, flite slt, piper joe
 
 
+VAD = load_settings(VoiceSettings).vad  # what the service runs: config/voice.yaml
+PRIME_S = 10.0
+
+
 def _utterances(path: Path, vad: VadConfig):
+    """The clip's utterances, after the endpointer has heard the clip's background for PRIME_S (its lead-in
+    before the speech, repeated): the service's endpointer runs for hours and knows the cell's noise, babble
+    included, before anyone speaks to it. A clean clip's lead-in is digital silence, which no microphone
+    gives: it is not repeated."""
     samples = read_wav(path)
+    lead = samples[:int(0.45 * RATE)]
+    if np.abs(lead).max(initial=0) > 0:
+        samples = np.concatenate([np.resize(lead, int(PRIME_S * RATE)), samples])
     frames = (samples[i:i + 480] for i in range(0, len(samples) - 479, 480))
     return [u for u in Endpointer(vad).utterances(frames) if not u.too_long]  # reported, never recognised
 
@@ -65,7 +77,7 @@ def allowed_sets() -> dict[str, set[Command]]:
 def _score(engine_kind: EngineKind, clips, vocabulary) -> dict:
     recognizer = make_recognizer(EngineConfig(kind=engine_kind), vocabulary)
     understander = Understander(vocabulary, 0.5)
-    vad = VadConfig()
+    vad = VAD
     allowed = allowed_sets()
     results = {}
     for clip in clips:
@@ -89,7 +101,7 @@ def _score(engine_kind: EngineKind, clips, vocabulary) -> dict:
 
 def _latency_ms(recognizer, clips, vocabulary) -> list[float]:
     """Endpoint → intent received from the real broker, through the service's own handler."""
-    from services.voice.config import AudioConfig, AudioKind, VoiceSettings
+    from services.voice.config import AudioConfig, AudioKind
     from services.voice.handlers import VoiceService
     from shared import topics
     from shared.bus import Bus
@@ -112,7 +124,7 @@ def _latency_ms(recognizer, clips, vocabulary) -> list[float]:
         listener.start(wait_s=10)
         voice_bus.start(wait_s=10)
         for clip in clips:
-            for utt in _utterances(clip.path, VadConfig()):
+            for utt in _utterances(clip.path, VAD):
                 arrived.clear()
                 ended = time.perf_counter()
                 service.understander.pending = None
