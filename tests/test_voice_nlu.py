@@ -22,6 +22,7 @@ def nlu():
     ("Begin spline.", C.begin, {}),
     ("Calibrate finger", C.calibrate, {}),
     ("begin, begin.", C.begin, {}),
+    ("take point, take point, take point.", C.take_point, {}),
 ])
 def test_teaching_phrases_and_synonyms(nlu, heard, command, slots):
     u = nlu.understand(heard, 0.9, TEACHING)
@@ -184,3 +185,10 @@ def test_a_refusal_says_what_to_say_in_the_users_words(nlu):
     u = nlu.understand("playback mode", 0.9, TEACHING,
                        lambda c: not_available(vocab, c, Mode.teaching, "ready", sorted(TEACHING)))
     assert "say 'home' to leave this mode first" in u.reason and "'take point'" in u.reason
+
+
+def test_a_phrase_heard_twice_is_one_command_and_other_sequences_are_not_folded(nlu):
+    assert nlu.normalise("Release hand, release hand,") == "release hand"
+    assert nlu.normalise("take point take") == "take point take"
+    u = nlu.understand("x and y, and y", 0.9, {C.axes_xy, C.help})
+    assert u.outcome is Outcome.rejected

@@ -89,9 +89,9 @@ class Understander:
                 text = text.replace(alias, self._units[alias])
         words = [w.strip(".-") for w in normalise(text).split()]
         words = [self._units.get(w, w) for w in words if w and w not in self.vocab.fillers]
-        # Whisper sometimes repeats a short command ("begin, begin."): one is meant
+        # Whisper sometimes repeats a short command ("begin, begin.", "release hand, release hand"): one is meant
         words = [w for i, w in enumerate(words) if i == 0 or w != words[i - 1]]
-        return " ".join(words_to_numbers(words, self.vocab.numbers))
+        return " ".join(words_to_numbers(_once(words), self.vocab.numbers))
 
     def understand(self, text: str, engine_confidence: float, allowed: set[Command] | None,
                    refuse=None) -> Understanding:
@@ -176,6 +176,14 @@ class Understander:
             return Understanding(Outcome.confirm, command, slots, confidence,
                                  f"did you mean '{spoken}'? say 'yes' or 'no'", said)
         return result
+
+
+def _once(words: list[str]) -> list[str]:
+    """The words once, when they are one phrase said over and over; else as they are."""
+    for n in range(1, len(words) // 2 + 1):
+        if len(words) % n == 0 and words == words[:n] * (len(words) // n):
+            return words[:n]
+    return words
 
 
 def _alike(said: str, phrase: str) -> float:
