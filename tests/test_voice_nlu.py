@@ -189,6 +189,23 @@ def test_a_refusal_says_what_to_say_in_the_users_words(nlu):
 
 def test_a_phrase_heard_twice_is_one_command_and_other_sequences_are_not_folded(nlu):
     assert nlu.normalise("Release hand, release hand,") == "release hand"
+    assert nlu.normalise("take take point") == "take point"
     assert nlu.normalise("take point take") == "take point take"
     u = nlu.understand("x and y, and y", 0.9, {C.axes_xy, C.help})
     assert u.outcome is Outcome.rejected
+
+
+def test_a_decoding_loop_is_no_command(nlu):
+    """Whisper heard 'play the radio a bit louder' as 'play, play, play, ...' (over a hundred times): that
+    is not a 'play' said twice, and the robot must not start."""
+    u = nlu.understand("play, " * 120, 0.9, PLAYBACK)
+    assert u.outcome is Outcome.rejected and u.command is None
+    assert nlu.understand("play, play.", 0.9, PLAYBACK).command is C.play
+
+
+def test_an_extra_word_is_not_taken_for_words_run_together(nlu):
+    """'take a point of view on this' in babble was heard as 'take point on': not 'take point' split or run
+    together (the letters differ by more than one), so it is chatter; 'takepoint' still is the command."""
+    assert nlu.understand("take point on", 0.9, TEACHING).outcome is Outcome.rejected
+    assert nlu.understand("takepoint", 0.9, TEACHING).command is C.take_point
+    assert nlu.understand("begins pline", 0.9, TEACHING).command is C.begin

@@ -7,6 +7,7 @@ changes the mode is obeyed only as an exact phrase (nearly heard, it is asked ba
 from __future__ import annotations
 
 import difflib
+import itertools
 import time
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -18,6 +19,7 @@ FUZZY_MIN = 0.85  # how alike a misheard phrase must be to count (difflib ratio)
 FUZZY_MIN_IN_STATE = 0.75  # among the few commands the current state allows, a looser match is safe
 WORD_MIN = 0.6  # each word of a misheard phrase this alike to the phrase's word in its place
 JOINED_MIN = 0.9  # words run together or split ("takepoint"): the letters this alike
+MAX_REPEATS = 3  # a phrase heard more often than this in one utterance is a decoding loop, not a command
 
 
 class Outcome(StrEnum):
@@ -89,8 +91,9 @@ class Understander:
                 text = text.replace(alias, self._units[alias])
         words = [w.strip(".-") for w in normalise(text).split()]
         words = [self._units.get(w, w) for w in words if w and w not in self.vocab.fillers]
-        # Whisper sometimes repeats a short command ("begin, begin.", "release hand, release hand"): one is meant
-        words = [w for i, w in enumerate(words) if i == 0 or w != words[i - 1]]
+        # Whisper sometimes repeats a short command ("begin, begin.", "release hand, release hand"): one is
+        # meant. Said more than MAX_REPEATS times it is a decoding loop ("play, play, ..." for "play the
+        # radio a bit louder"), and stays as heard: no command
         return " ".join(words_to_numbers(_once(words), self.vocab.numbers))
 
     def understand(self, text: str, engine_confidence: float, allowed: set[Command] | None,
@@ -179,10 +182,13 @@ class Understander:
 
 
 def _once(words: list[str]) -> list[str]:
-    """The words once, when they are one phrase said over and over; else as they are."""
+    """A word said up to MAX_REPEATS times in a row once, and the words once when they are one phrase said
+    up to MAX_REPEATS times; else as they are."""
+    runs = [list(run) for _, run in itertools.groupby(words)]
+    words = [w for run in runs for w in (run[:1] if len(run) <= MAX_REPEATS else run)]
     for n in range(1, len(words) // 2 + 1):
         if len(words) % n == 0 and words == words[:n] * (len(words) // n):
-            return words[:n]
+            return words[:n] if len(words) // n <= MAX_REPEATS else words
     return words
 
 
@@ -191,7 +197,11 @@ def _alike(said: str, phrase: str) -> float:
     each like the phrase's word in its place, or the same letters with the words run together or split."""
     words, wanted = said.split(), phrase.split()
     if len(words) != len(wanted):
-        joined = difflib.SequenceMatcher(None, said.replace(" ", ""), phrase.replace(" ", "")).ratio()
+        # run together or split, the letters stay (one misheard at most): "take point on" is not "take point"
+        letters, wanted_letters = said.replace(" ", ""), phrase.replace(" ", "")
+        if abs(len(letters) - len(wanted_letters)) > 1:
+            return 0.0
+        joined = difflib.SequenceMatcher(None, letters, wanted_letters).ratio()
         return joined if joined >= JOINED_MIN else 0.0
     if any(difflib.SequenceMatcher(None, a, b).ratio() < WORD_MIN for a, b in zip(words, wanted)):
         return 0.0
