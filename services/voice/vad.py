@@ -78,12 +78,13 @@ class Endpointer:
         self.cfg, self.rate = cfg, sample_rate
         self.vad = webrtcvad.Vad(cfg.aggressiveness)
         self.silero = SileroSpeech(sample_rate) if cfg.detector is VadDetector.silero else None
-        self.speech_probs: deque[float] = deque(maxlen=self.BACKGROUND_FRAMES)
+        self.speech_heard: deque[bool] = deque(maxlen=self.BACKGROUND_FRAMES)  # Silero, frame by frame
         self.listening = not cfg.push_to_talk
         self.energies: deque[float] = deque(maxlen=self.FLOOR_FRAMES)
         self.below_peak = None if cfg.end_below_peak_db is None else 10 ** (-cfg.end_below_peak_db / 10)
         self.peak = 0.0
         self.above_noise = None if cfg.start_above_noise_db is None else 10 ** (cfg.start_above_noise_db / 10)
+        self.babble = self.babble_behind()  # this frame's: decided once, read again where an utterance ends
 
     def _voiced(self, frame: np.ndarray, in_speech: bool = False) -> bool:
         energy = float(np.mean(frame.astype(np.float32) ** 2)) + 1.0
@@ -92,14 +93,14 @@ class Endpointer:
             # a lower bar inside speech (Silero's own rule): a word's weak end does not cut it
             bar = self.cfg.silero_threshold - (0.15 if in_speech else 0.0)
             probability = self.silero.probability(frame)
-            self.speech_probs.append(probability)
+            self.speech_heard.append(probability >= self.cfg.silero_threshold)
             speech = probability >= bar
         else:
             speech = None  # asked last: webrtcvad costs more than the energy
         if len(self.energies) < 10:
             return False  # the first 0.3 s only learn the noise floor
         threshold = 0.0 if self.silero is not None else self.ABOVE_FLOOR * float(np.percentile(self.energies, 10))
-        babble = self.babble_behind()
+        self.babble = babble = self.babble_behind()
         if self.above_noise is not None and not in_speech and babble:
             threshold = max(threshold, self.above_noise * float(np.median(self.energies)))
         if self.below_peak is not None:
@@ -118,9 +119,9 @@ class Endpointer:
         noise they cut no command at a weak syllable."""
         if self.silero is None or not self.cfg.babble_when_heard:
             return True
-        if len(self.speech_probs) < self.BACKGROUND_FRAMES // 2:
+        if len(self.speech_heard) < self.BACKGROUND_FRAMES // 2:
             return False
-        return float(np.mean(np.array(self.speech_probs) >= self.cfg.silero_threshold)) >= self.BACKGROUND_SHARE
+        return sum(self.speech_heard) / len(self.speech_heard) >= self.BACKGROUND_SHARE
 
     def utterances(self, frames: Iterable[np.ndarray], started_at=lambda: 0.0) -> Iterator[Utterance]:
         """started_at(): UNIX time of the stream's first sample (asked at the first frame); an utterance's
@@ -173,7 +174,7 @@ class Endpointer:
                                 spoken_from, spoken_to, too_long=True)
                 speech, voiced_run, silent_run, too_long = None, 0, 0, True
                 continue
-            babble_end = len(recent) == end_frames and sum(recent) <= most_voiced and self.babble_behind()
+            babble_end = len(recent) == end_frames and sum(recent) <= most_voiced and self.babble
             if silent_run >= end_frames or babble_end:
                 speech_ms = voiced_total * cfg.frame_ms
                 if speech_ms >= cfg.min_speech_ms:
