@@ -55,3 +55,6 @@ units:
   mm: ["mm", "millimeter", "millimeters", "millimetre", "millimetres"]
 # Words around a command that change nothing ("okay, take point please").
 fillers: ["please", "okay", "ok", "now", "the", "uh", "um"]
+# The recogniser is prompted with "<prompt_heading>: <phrases>, <prompt_examples>."
+prompt_heading: "Robot commands"
+prompt_examples: ["set speed 50 percent", "blend 5 millimeters", "yes", "no"]

@@ -40,7 +40,7 @@ class Confirm(BaseModel):
 
 class Vocabulary(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    language: str
+    language: str = Field(description="ISO 639-1 code of the language spoken, e.g. en, de.")
     commands: dict[Command, Entry]
     confirm: Confirm = Confirm(yes=["yes"], no=["no"])
     destructive: list[Command] = Field(default_factory=list)
@@ -50,6 +50,9 @@ class Vocabulary(BaseModel):
     numbers: dict[str, int] = Field(default_factory=dict)
     units: dict[str, list[str]] = Field(default_factory=dict)
     fillers: list[str] = Field(default_factory=list)
+    prompt_heading: str = Field("Robot commands", description="The recogniser's prompt: this, then the phrases.")
+    prompt_examples: list[str] = Field(default_factory=list, description=(
+        "Phrases with values and answers added to the recogniser's prompt, e.g. 'set speed 50 percent'."))
 
     @model_validator(mode="after")
     def _every_command_has_words(self):
@@ -83,8 +86,9 @@ def _load(path: Path) -> Vocabulary:
         raise ConfigError(f"invalid vocabulary {path}: {exc}") from None
 
 
-def load_vocabulary() -> Vocabulary:
-    return _load(vocabulary_path())
+def load_vocabulary(path: Path | None = None) -> Vocabulary:
+    """The vocabulary in use (NOCODE_VOCABULARY, else config/vocabulary.yaml), or the one at path."""
+    return _load(path or vocabulary_path())
 
 
 def normalise(text: str) -> str:

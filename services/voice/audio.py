@@ -77,6 +77,28 @@ class WavSource:
                 self.on_error(str(exc))
 
 
+class PipeSource:
+    """Raw little-endian int16 mono samples from a named pipe, e.g. `arecord -t raw -f S16_LE -r 16000 -c 1 >
+    FIFO` or a network audio receiver. The writer sets the pace, as a microphone does; the stream ends when the
+    writer closes the pipe."""
+
+    def __init__(self, path: Path, sample_rate: int = 16000):
+        if not path.is_fifo():
+            raise AudioError(f"{path} is not a named pipe (make one with: mkfifo {path})")
+        self.path, self.sample_rate = path, sample_rate
+        self.description = f"audio from pipe {path}"
+        self.started_at = 0.0
+
+    def frames(self, frame_ms: int) -> Iterator[np.ndarray]:
+        size = 2 * (self.sample_rate * frame_ms // 1000)
+        with open(self.path, "rb") as pipe:  # blocks until a writer opens it
+            first = True
+            while len(data := pipe.read(size)) == size:  # a short read is the writer closing: read() waits
+                if first:  # the samples were heard during the frame before the read returned
+                    self.started_at, first = time.time() - frame_ms / 1000, False
+                yield np.frombuffer(data, "<i2").astype(np.int16)
+
+
 class MicrophoneSource:
     def __init__(self, device, sample_rate: int = 16000):
         try:
@@ -104,4 +126,6 @@ class MicrophoneSource:
 def open_source(cfg: AudioConfig, on_error=None) -> AudioSource:
     if cfg.kind is AudioKind.microphone:
         return MicrophoneSource(cfg.device, cfg.sample_rate)
+    if cfg.kind is AudioKind.pipe:
+        return PipeSource(cfg.path, cfg.sample_rate)
     return WavSource(cfg.path, cfg.sample_rate, cfg.real_time, on_error, cfg.loop)

@@ -7,6 +7,7 @@ import itertools
 import logging
 import threading
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 
 from services.voice.audio import AudioError, open_source
 from services.voice.config import VoiceSettings
@@ -47,6 +48,9 @@ class VoiceService:
         self.allowed: set[Command] | None = None
         self.state: FsmState | None = None
         self.stopping = threading.Event()
+        # one recognition at a time, off the audio thread: a pause's guess runs while the hangover is counted
+        self.recognising = ThreadPoolExecutor(1, thread_name_prefix="recognise")
+        self.guess: tuple[float, list[str], Future] | None = None  # (end of speech, phrases, transcript)
         self.thread = threading.Thread(target=self._run, name="voice", daemon=True)
         self.bus.subscribe(topics.FSM_STATE, self.on_state, publisher="fsm")
         self.bus.subscribe(topics.PLAYBACK_PROGRESS, self.on_playback, publisher="playback")
@@ -59,6 +63,7 @@ class VoiceService:
     def stop(self) -> None:
         self.stopping.set()
         self.thread.join(5)
+        self.recognising.shutdown(wait=False, cancel_futures=True)
 
     def on_state(self, state: FsmState, topic: str) -> None:
         if self.state is not None and state.mode is not self.state.mode:
@@ -88,9 +93,12 @@ class VoiceService:
             # the stop is checked per frame: with push-to-talk released no utterance comes to check it on
             frames = itertools.takewhile(lambda _frame: not self.stopping.is_set(),
                                          self.source.frames(self.settings.vad.frame_ms))
-            for utterance in self.endpointer.utterances(frames, lambda: self.source.started_at):
+            for utterance in self.endpointer.utterances(frames, lambda: self.source.started_at, pauses=True):
                 if self.stopping.is_set():
                     return
+                if not utterance.final:
+                    self._guess(utterance)
+                    continue
                 if utterance.too_long:
                     self._too_noisy(utterance)
                     continue
@@ -99,9 +107,28 @@ class VoiceService:
             self._bad_audio(str(exc))
         log.info("%s ended", self.source.description)
 
+    def _guess(self, pause) -> None:
+        """Recognise the speech so far while the hangover decides whether it ended. A newer pause replaces
+        an older guess that has not started yet (in babble they would pile up)."""
+        if self.guess is not None:
+            self.guess[2].cancel()  # no-op once it runs: the recogniser finishes it first
+        phrases = self.understander.expected_phrases(self.allowed)
+        self.guess = (pause.spoken_to, phrases, self.recognising.submit(self.recognizer.transcribe, pause.audio,
+                                                                        phrases))
+
+    def _transcript(self, audio, spoken: tuple[float, float] | None):
+        """The guess made at the pause when no speech came after it and the same phrases apply; else now."""
+        phrases = self.understander.expected_phrases(self.allowed)
+        guess, self.guess = self.guess, None
+        if guess is not None and spoken is not None and guess[0] == spoken[1] and guess[1] == phrases:
+            return guess[2].result()
+        if guess is not None:
+            guess[2].cancel()
+        return self.recognising.submit(self.recognizer.transcribe, audio, phrases).result()
+
     def handle(self, audio, ended_at: float, spoken: tuple[float, float] | None = None) -> Utterance | None:
         """spoken: UNIX times the speech started and ended (None: unknown, the intent's stamp stands)."""
-        transcript = self.recognizer.transcribe(audio, self.understander.expected_phrases(self.allowed))
+        transcript = self._transcript(audio, spoken)
         if transcript.no_speech or not transcript.text:
             return None  # noise: nothing to show
         understood = self.understander.understand(transcript.text, transcript.confidence, self.allowed,

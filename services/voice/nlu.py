@@ -68,7 +68,8 @@ class Understander:
         self.confirm_timeout_s = confirm_timeout_s
         self.pending: tuple[Understanding, float] | None = None
         self.programs: list[str] | None = None  # the saved programs (from the playback service), when known
-        self._units = {alias: unit for unit, aliases in vocabulary.units.items() for alias in aliases}
+        self._units = {unit: unit for unit in vocabulary.units} | {
+            alias: unit for unit, aliases in vocabulary.units.items() for alias in aliases}
         self._phrases = sorted(((p, c) for c, e in vocabulary.commands.items() for p in e.phrases),
                                key=lambda pc: -len(pc[0]))
 
@@ -81,8 +82,12 @@ class Understander:
         phrases = []
         for command, entry in self.vocab.commands.items():
             if command in allowed:
-                phrases += [entry.phrases[0] + (f" 50 {entry.slot.unit}" if entry.slot else "")] + entry.phrases[1:]
+                phrases += [entry.phrases[0] + (f" 50 {self._unit_word(entry.slot.unit)}" if entry.slot else "")] \
+                    + entry.phrases[1:]
         return phrases
+
+    def _unit_word(self, unit: str) -> str:
+        return self.vocab.units.get(unit, [unit])[0]
 
     def normalise(self, text: str) -> str:
         text = text.lower().replace("%", " percent ")

@@ -59,6 +59,7 @@ class Utterance:
     spoken_from: float = 0.0  # UNIX s: start of the first voiced frame (the time a command was given)
     spoken_to: float = 0.0  # UNIX s: end of the last voiced frame
     too_long: bool = False  # ran past max_utterance_s (babble, chatter): not recognised, the user is told
+    final: bool = True  # False: a pause, the speech so far; the utterance may still go on (see speculate_ms)
 
 
 class Endpointer:
@@ -123,11 +124,14 @@ class Endpointer:
             return False
         return sum(self.speech_heard) / len(self.speech_heard) >= self.BACKGROUND_SHARE
 
-    def utterances(self, frames: Iterable[np.ndarray], started_at=lambda: 0.0) -> Iterator[Utterance]:
+    def utterances(self, frames: Iterable[np.ndarray], started_at=lambda: 0.0,
+                   pauses: bool = False) -> Iterator[Utterance]:
         """started_at(): UNIX time of the stream's first sample (asked at the first frame); an utterance's
         times come from the sample count, so frames read late (while a command is being recognised) still
-        get the time they were heard."""
+        get the time they were heard. pauses: also yield the speech so far (final=False) once it has been
+        silent for speculate_ms, so it can be recognised while the hangover decides whether it ended."""
         cfg = self.cfg
+        pause_frames = max(1, cfg.speculate_ms // cfg.frame_ms) if pauses and cfg.speculate_ms else 0
         preroll: deque[np.ndarray] = deque(maxlen=max(1, cfg.preroll_ms // cfg.frame_ms))
         start_frames = max(1, cfg.start_ms // cfg.frame_ms)
         end_frames = max(1, cfg.hangover_ms // cfg.frame_ms)
@@ -175,6 +179,10 @@ class Endpointer:
                 speech, voiced_run, silent_run, too_long = None, 0, 0, True
                 continue
             babble_end = len(recent) == end_frames and sum(recent) <= most_voiced and self.babble
+            if pause_frames and silent_run == pause_frames and silent_run < end_frames and not babble_end \
+                    and voiced_total * cfg.frame_ms >= cfg.min_speech_ms:
+                yield Utterance(np.concatenate(speech), time.perf_counter(), voiced_total * cfg.frame_ms,
+                                spoken_from, spoken_to, final=False)
             if silent_run >= end_frames or babble_end:
                 speech_ms = voiced_total * cfg.frame_ms
                 if speech_ms >= cfg.min_speech_ms:

@@ -21,7 +21,7 @@ from shared.commands import Command
 from shared.config import load_settings
 from shared.vocabulary import load_vocabulary
 from testbed.bench import Metric, percentile
-from testbed.voice.synth import RATE, VOICES, build, build_unseen
+from testbed.voice.synth import RATE, VOICES, build, build_german, build_unseen
 
 BENCH_VOICES = [VOICES[0], VOICES[1], VOICES[2], VOICES[4]]  # espeak us/gb, flite slt, piper joe
 
@@ -163,7 +163,22 @@ def run() -> list[Metric]:
         if latencies:
             metrics += [Metric(f"{prefix}.latency_p50_ms", percentile(latencies, 50), "ms"),
                         Metric(f"{prefix}.latency_p95_ms", percentile(latencies, 95), "ms", "<= 500")]
-    return metrics + _unseen(vocabulary)
+    from testbed.voice.dialog import metrics as dialog_metrics
+
+    return metrics + _unseen(vocabulary) + _german() + dialog_metrics()
+
+
+def _german() -> list[Metric]:
+    """The German vocabulary (config/vocabulary.de.yaml) with Whisper base, clip by clip like _unseen, on
+    the German voices its wordings were not chosen with."""
+    from shared.config import config_dir
+
+    german = load_vocabulary(config_dir() / "vocabulary.de.yaml")
+    r = _score(EngineKind.whisper, build_german(german), german)["results"]["clean"]
+    accuracy = float(np.mean([o == "correct" for o in r]))
+    print(f"  German (Whisper base): clean {accuracy:.3f}, wrong {np.mean([o == 'wrong' for o in r]):.3f}")
+    return [Metric("voice.de_accuracy_clean", accuracy, ""),
+            Metric("voice.de_wrong_rate", float(np.mean([o == "wrong" for o in r])), "")]
 
 
 def _unseen(vocabulary) -> list[Metric]:

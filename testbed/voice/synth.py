@@ -204,15 +204,35 @@ class Clip:
     condition: str  # clean / 10db / 5db / chatter / noise
 
 
+# Values said in words, per vocabulary language
+SLOT_PHRASES = {
+    "en": [("set speed fifty percent", "set_speed", 50.0), ("speed twenty five percent", "set_speed", 25.0),
+           ("set blend five millimeters", "set_blend", 5.0),
+           ("set acceleration eighty percent", "set_acceleration", 80.0)],
+    "de": [("geschwindigkeit fünfzig prozent", "set_speed", 50.0), ("tempo fünfundzwanzig prozent", "set_speed", 25.0),
+           ("überschleifradius fünf millimeter", "set_blend", 5.0),
+           ("beschleunigung achtzig prozent", "set_acceleration", 80.0)],
+}
+
+# German: espeak-ng's German voice and its variants (no other German synthesiser is packaged here). The
+# vocabulary's wordings were chosen looking at the first two; `voice.de_*` is measured on the other two.
+GERMAN_VOICES = [("espeak", "de", 150), ("espeak", "de+f3", 160), ("espeak", "de+m3", 140), ("espeak", "de+f4", 170)]
+GERMAN_EVALUATION = GERMAN_VOICES[2:]
+
+
 def phrase_set(vocabulary) -> list[tuple[str, str, dict]]:
     """(text, command, slots) spoken in the tests: every command's phrases, and slots in words."""
     items = [(p, c.value, {}) for c, e in vocabulary.commands.items() if e.slot is None and not e.takes_name
              for p in e.phrases]
-    items += [("set speed fifty percent", "set_speed", {"value": 50.0}),
-              ("speed twenty five percent", "set_speed", {"value": 25.0}),
-              ("set blend five millimeters", "set_blend", {"value": 5.0}),
-              ("set acceleration eighty percent", "set_acceleration", {"value": 80.0})]
+    items += [(text, command, {"value": value}) for text, command, value in SLOT_PHRASES[vocabulary.language]]
     return items
+
+
+def build_german(vocabulary, voices=GERMAN_EVALUATION, seed: int = 13) -> list[Clip]:
+    """Every phrase of the German vocabulary by the voices, clean."""
+    spec = {"phrases": phrase_set(vocabulary), "voices": voices, "conditions": ["clean"], "seed": seed,
+            "version": 1}
+    return _clip_set("de-", spec, voices, [], {"clean": (None, "pinknoise")}, (), seed, 0)
 
 
 def build(vocabulary, conditions=("clean", "10db", "5db"), voices=VOICES, seed: int = 7,

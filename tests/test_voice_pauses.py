@@ -1,0 +1,162 @@
+"""Answering sooner: the speech so far is recognised at a pause while the hangover decides whether the user
+has finished, and used only when no speech came after it. And audio from a named pipe (a microphone behind
+another program), whose sample clock gives the times a command was spoken."""
+
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from services.voice.audio import AudioError, PipeSource, read_wav
+from services.voice.config import AudioConfig, AudioKind, EngineConfig, VadConfig, VoiceSettings
+from services.voice.engines import WhisperEngine
+from services.voice.handlers import VoiceService
+from services.voice.vad import Endpointer
+from shared import topics
+from shared.bus import Bus
+from shared.commands import Command, Mode
+from shared.messages import FsmState, Intent, Utterance
+from shared.vocabulary import load_vocabulary
+from testbed.harness import bus_settings
+from testbed.voice.synth import RATE, write_wav
+from tests.voice_support import spoken
+
+
+@pytest.fixture(scope="module")
+def audio_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("pauses")
+
+
+def frames_of(samples):
+    return (samples[i:i + 480] for i in range(0, len(samples) - 479, 480))
+
+
+def words(text: str, audio_dir) -> np.ndarray:
+    """The synthesised words alone, without silence before or after them."""
+    spoken(text, audio_dir)
+    samples = read_wav(audio_dir / "raw" / f"{'_'.join(text.split())}_espeak_en-us.wav")
+    loud = np.nonzero(np.abs(samples) > 300)[0]
+    return samples[loud[0]:loud[-1] + 1]
+
+
+def silence(seconds: float) -> np.ndarray:
+    return np.zeros(int(seconds * RATE), np.int16)
+
+
+def test_a_pause_yields_the_speech_so_far_before_the_utterance_ends(audio_dir):
+    samples = np.concatenate([spoken("take point", audio_dir), silence(1.0), spoken("begin", audio_dir)])
+    heard = list(Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True))
+    assert [u.final for u in heard] == [False, True, False, True]
+    for guess, final in (heard[0:2], heard[2:4]):
+        # the same speech, cut 90 ms into the silence instead of after the 400 ms hangover
+        assert len(guess.audio) < len(final.audio) and np.array_equal(final.audio[:len(guess.audio)], guess.audio)
+        assert guess.spoken_to == final.spoken_to
+    finals = list(Endpointer(VadConfig()).utterances(frames_of(samples)))
+    assert len(finals) == 2 and all(np.array_equal(a.audio, b.audio) for a, b in zip(finals, heard[1::2]))
+
+
+def test_speech_after_a_pause_makes_its_guess_stale(audio_dir):
+    samples = np.concatenate([silence(0.5), words("set speed", audio_dir), silence(0.2),
+                              words("fifty percent", audio_dir), silence(1.0)])
+    heard = list(Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True))
+    guesses, finals = [u for u in heard if not u.final], [u for u in heard if u.final]
+    assert len(finals) == 1 and len(guesses) >= 2
+    assert guesses[0].spoken_to < finals[0].spoken_to == guesses[-1].spoken_to
+
+
+class CountingWhisper:
+    """The bundled Whisper, with the length of every audio it was given."""
+
+    name = "whisper"
+
+    def __init__(self):
+        self.whisper = WhisperEngine(EngineConfig(), load_vocabulary())
+        self.calls: list[int] = []
+
+    def transcribe(self, audio, expected=None):
+        self.calls.append(len(audio))
+        return self.whisper.transcribe(audio, expected)
+
+
+@pytest.fixture(scope="module")
+def counting():
+    return CountingWhisper()
+
+
+def run_service(broker, client, counting, path):
+    rec = client().watch(topics.UTTERANCE, "voice").watch(topics.INTENT, "voice").start()
+    bus = Bus(bus_settings(broker.files), "cell1", "voice", persistent=False)
+    settings = VoiceSettings(audio=AudioConfig(kind=AudioKind.file, path=path, real_time=False))
+    service = VoiceService(settings, bus, recognizer=counting)
+    counting.calls.clear()
+    bus.start(wait_s=10)
+    try:
+        service.start()
+        service.thread.join(60)
+        rec.wait_for(Utterance, timeout_s=30)
+    finally:
+        service.stop()
+        bus.close(publish_offline=False)
+    return rec
+
+
+def test_the_guess_made_at_the_pause_is_the_answer(broker, client, counting, audio_dir):
+    samples = np.concatenate([spoken("take point", audio_dir), silence(1.0)])
+    guess, final = Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True)
+    rec = run_service(broker, client, counting, write_wav(audio_dir / "one.wav", samples))
+    assert [i.command for i in rec.of(Intent)] == [Command.take_point]
+    # recognised once, at the pause: not again after the hangover
+    assert counting.calls == [len(guess.audio)] and len(guess.audio) < len(final.audio)
+
+
+def test_a_guess_made_stale_by_more_speech_is_not_the_answer(broker, client, counting, audio_dir):
+    path = write_wav(audio_dir / "two.wav", np.concatenate([
+        silence(0.5), words("set speed", audio_dir), silence(0.2), words("fifty percent", audio_dir), silence(1.0)]))
+    rec = run_service(broker, client, counting, path)
+    intents = rec.of(Intent)
+    # 'set speed' alone (the first pause's guess) would have been refused for want of a number
+    assert [(i.command, i.slots.get("value")) for i in intents] == [(Command.set_speed, 50.0)]
+    assert len(counting.calls) >= 2 and counting.calls[-1] > counting.calls[0]
+
+
+def test_a_pipe_source_reads_the_samples_written_and_ends_with_the_writer(tmp_path):
+    fifo = tmp_path / "mic"
+    os.mkfifo(fifo)
+    written = (np.arange(480 * 10 + 100) % 3000 - 1500).astype(np.int16)
+
+    def write():
+        with open(fifo, "wb") as pipe:
+            pipe.write(written.astype("<i2").tobytes())
+
+    writer = threading.Thread(target=write)
+    writer.start()
+    frames = list(PipeSource(fifo).frames(30))
+    writer.join(5)
+    assert len(frames) == 10 and np.array_equal(np.concatenate(frames), written[:4800])
+    with pytest.raises(AudioError, match=r"not a named pipe .*mkfifo"):
+        PipeSource(tmp_path)
+
+
+def test_the_voice_service_on_a_pipe_drives_the_fsm_and_stamps_the_time_spoken(start_service, client, audio_dir,
+                                                                                tmp_path):
+    from testbed.voice.dialog import Speaker
+
+    fifo = tmp_path / "mic"
+    os.mkfifo(fifo)
+    rec = client().watch(topics.FSM_STATE, "fsm").watch(topics.INTENT, "voice").start()
+    start_service("fsm")
+    speaker = Speaker(fifo, None)  # silence, and speech when said, at a microphone's pace
+    speaker.start()
+    try:
+        start_service("voice", env={"NOCODE_AUDIO__KIND": "pipe", "NOCODE_AUDIO__PATH": str(fifo)})
+        time.sleep(0.5)
+        ended = speaker.say(spoken("teaching mode", audio_dir))
+        intent = rec.wait_for(Intent, timeout_s=30)
+        rec.wait_for(FsmState, lambda s: s.mode is Mode.teaching, timeout_s=10)
+    finally:
+        speaker.closing.set()
+    assert intent.command is Command.teaching_mode
+    # the sample clock of the pipe: the end of the last voiced frame, next to the last loud sample written
+    assert abs(intent.given_until - ended) < 0.25
