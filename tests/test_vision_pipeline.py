@@ -4,6 +4,7 @@ alignment) and the real MediaPipe model, against the recordings' ground truth.""
 import numpy as np
 import pytest
 
+from services.vision.apex import ApexOffsets
 from services.vision.calibration import Calibrator, FingerProfile
 from services.vision.config import MarkerConfig
 from services.vision.marker import SETTLED_EVERY
@@ -215,3 +216,14 @@ def test_a_camera_bumped_after_the_average_settled_gets_the_new_target_frame(tmp
     assert poses.difference(settled_before, truths[0])[0] < 2e-3
     final = seen[-1][1]
     assert final is not None and poses.difference(final, truths[1])[0] < 2e-3, "the new pose replaced the old"
+
+
+def test_a_frame_that_took_another_edge_for_the_apex_is_outvoted():
+    offsets = ApexOffsets(frames=5, default=0.4)  # the default is 9: 5 keeps the example short
+    assert offsets.update(None) == 0.4  # no edge and no earlier frame: placed from the landmark
+    # held still: the tip's edge at 0.42 lengths beyond landmark 8; two frames took the marker's, farther on
+    used = [offsets.update(m) for m in (0.42, 0.43, 0.95, 0.41, 0.97, 0.42)]
+    assert max(used[2:]) <= 0.43
+    assert offsets.update(None) == pytest.approx(0.43)  # a frame without an edge keeps the finger's
+    offsets.reset()
+    assert offsets.update(0.7) == 0.7  # after the hand was lost: its own again

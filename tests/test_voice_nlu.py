@@ -209,3 +209,10 @@ def test_an_extra_word_is_not_taken_for_words_run_together(nlu):
     assert nlu.understand("take point on", 0.9, TEACHING).outcome is Outcome.rejected
     assert nlu.understand("takepoint", 0.9, TEACHING).command is C.take_point
     assert nlu.understand("begins pline", 0.9, TEACHING).command is C.begin
+
+
+def test_the_prompt_names_a_slot_commands_unit_but_no_value(nlu):
+    # a value in the prompt is what Whisper then hears: "set speed 50 percent" made "thirty" 50
+    phrases = nlu.expected_phrases(PLAYBACK | {C.joint})
+    assert {"set speed percent", "set acceleration percent", "set blend mm", "joint"} <= set(phrases)
+    assert not any(ch.isdigit() for phrase in phrases for ch in phrase)

@@ -49,9 +49,17 @@ def test_a_pause_yields_the_speech_so_far_before_the_utterance_ends(audio_dir):
     samples = np.concatenate([spoken("take point", audio_dir), silence(1.0), spoken("begin", audio_dir)])
     heard = list(Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True))
     assert [u.final for u in heard] == [False, True, False, True]
+    cfg = VadConfig()
+    frame = cfg.frame_ms * RATE // 1000
+    pause_frames = cfg.speculate_ms // cfg.frame_ms
+    filler = (cfg.hangover_ms // cfg.frame_ms - pause_frames) * frame
     for guess, final in (heard[0:2], heard[2:4]):
-        # the same speech, cut 90 ms into the silence instead of after the 400 ms hangover
-        assert len(guess.audio) < len(final.audio) and np.array_equal(final.audio[:len(guess.audio)], guess.audio)
+        # the same speech cut 90 ms into the silence instead of after the 400 ms hangover, and as long as the
+        # final: those 90 ms of silence repeated for the rest of the hangover
+        cut = len(final.audio) - filler
+        assert len(guess.audio) == len(final.audio) and np.array_equal(final.audio[:cut], guess.audio[:cut])
+        pause = guess.audio[cut - pause_frames * frame:cut]
+        assert np.array_equal(guess.audio[cut:], np.resize(pause, filler))
         assert guess.spoken_to == final.spoken_to
     finals = list(Endpointer(VadConfig()).utterances(frames_of(samples)))
     assert len(finals) == 2 and all(np.array_equal(a.audio, b.audio) for a, b in zip(finals, heard[1::2]))
@@ -104,11 +112,11 @@ def run_service(broker, client, counting, path):
 
 def test_the_guess_made_at_the_pause_is_the_answer(broker, client, counting, audio_dir):
     samples = np.concatenate([spoken("take point", audio_dir), silence(1.0)])
-    guess, final = Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True)
+    guess, _final = Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True)
     rec = run_service(broker, client, counting, write_wav(audio_dir / "one.wav", samples))
     assert [i.command for i in rec.of(Intent)] == [Command.take_point]
     # recognised once, at the pause: not again after the hangover
-    assert counting.calls == [len(guess.audio)] and len(guess.audio) < len(final.audio)
+    assert counting.calls == [len(guess.audio)]
 
 
 def test_a_guess_made_stale_by_more_speech_is_not_the_answer(broker, client, counting, audio_dir):

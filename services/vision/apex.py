@@ -11,6 +11,7 @@ Units: pixels in the colour image, metres in the camera frame."""
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import cv2
@@ -27,6 +28,27 @@ STEP_PX = 0.5
 class Apex:
     p_camera: np.ndarray  # the apex of the fingertip
     direction_camera: np.ndarray  # along the finger, toward the apex (unit)
+
+
+class ApexOffsets:
+    """Where the apex lies along the finger, beyond landmark 8 in landmark 7-8 lengths: the median of the last
+    `frames` measured. The offset is the finger's shape, which moves with the landmarks, so the median does
+    not lag a moving finger. It outvotes a frame whose depth ends a few pixels off (the depth's noise at a
+    small fingertip) and that took another edge for the tip: the marker's beyond a strip of table, or a
+    paler fingertip's (in a third to half of the frames of some held takes, whose jitter reached 2.4 mm)."""
+
+    def __init__(self, frames: int, default: float):
+        self.recent: deque[float] = deque(maxlen=frames)
+        self.default = default
+
+    def update(self, measured: float | None) -> float:
+        """This frame's offset (None: no colour edge found) in, the one to use out."""
+        if measured is not None:
+            self.recent.append(measured)
+        return float(np.median(self.recent)) if self.recent else self.default
+
+    def reset(self) -> None:
+        self.recent.clear()
 
 
 def apex_pixel(color: np.ndarray, tip: np.ndarray, dip: np.ndarray, min_contrast: float,
@@ -160,16 +182,17 @@ def _top_line(frame: Frame, intrinsics: Intrinsics, start: np.ndarray, end: np.n
 
 
 def locate_apex(frame: Frame, intrinsics: Intrinsics, tip: np.ndarray, dip: np.ndarray, pip: np.ndarray,
-                radius_m: float, beyond_tip: float, min_contrast: float) -> Apex | None:
+                radius_m: float, offsets: ApexOffsets, min_contrast: float) -> Apex | None:
     """The apex of the index fingertip in the camera frame from landmarks 8 (tip), 7 (dip) and 6 (pip); None
-    when the finger's depth cannot be read."""
+    when the finger's depth cannot be read. `offsets`: the recent frames' apex offsets (this one's is added);
+    without a colour edge or an earlier frame's, the apex is placed from the landmark."""
     length = float(np.linalg.norm(tip - dip))
     if length < 2.0:
         return None
     u = (tip - dip) / length
-    apex_px = apex_pixel(frame.color, tip, dip, min_contrast, depth_end(frame, tip, dip))
-    if apex_px is None:  # no colour edge: placed from the landmark
-        apex_px = tip + beyond_tip * length * u
+    edge_px = apex_pixel(frame.color, tip, dip, min_contrast, depth_end(frame, tip, dip))
+    measured = None if edge_px is None else float((edge_px - tip) @ u) / length
+    apex_px = tip + offsets.update(measured) * length * u
     x, y = np.rint(tip).astype(int)
     patch = frame.depth[max(y - 2, 0):y + 3, max(x - 2, 0):x + 3]
     if not np.any(patch):

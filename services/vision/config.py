@@ -36,6 +36,9 @@ class FingerModel(BaseModel):
         "(the calibration corrects what differs for a user)."))
     beyond_tip: float = Field(0.4, ge=0, le=2, description=(
         "Without a colour edge: the apex this many landmark 7-8 lengths beyond landmark 8."))
+    offset_frames: int = Field(9, ge=1, le=15, description=(
+        "The apex's place along the finger is the median of this many frames' (1: each frame's own). "
+        "Chosen on the tuning hands in varied cells: static jitter, worst target, 1: 0.49, 5: 0.36, 9: 0.28 mm."))
     min_contrast: float = Field(20.0, ge=0, le=255, description=(
         "Colour difference (RGB levels) between finger and background below which no edge is looked for."))
 

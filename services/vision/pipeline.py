@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from services.vision.apex import locate_apex
+from services.vision.apex import ApexOffsets, locate_apex
 from services.vision.calibration import FingerProfile
 from services.vision.config import FingerModel, MarkerConfig
 from services.vision.marker import MarkerEstimator, MarkerObservation
@@ -49,6 +49,7 @@ class FingertipPipeline:
         self.filter = FingertipFilter.from_config(tracking)
         self.tracking = tracking
         self.profile = profile
+        self.offsets = ApexOffsets(self.finger.offset_frames, self.finger.beyond_tip)
         self._direction_camera: np.ndarray | None = None
 
     def process(self, frame: Frame) -> FingertipObservation:
@@ -71,6 +72,7 @@ class FingertipPipeline:
             tracking, p_camera = self.filter.step(frame.stamp_s, measured, R_target_camera)
         if tracking is TrackingState.lost:
             self._direction_camera = None
+            self.offsets.reset()  # another hand, or the same one turned, may come back
         obs = FingertipObservation(frame.number, frame.stamp_s, tracking, p_camera, None, None, None,
                                    hand.score if hand is not None and measured is not None else 0.0, marker, hand)
         X_camera_target = marker.X_camera_target
@@ -98,7 +100,7 @@ class FingertipPipeline:
     def _measure(self, frame: Frame, hand: HandLandmarks) -> np.ndarray | None:
         f = self.finger
         apex = locate_apex(frame, self.intrinsics, hand.pixels[INDEX_TIP], hand.pixels[INDEX_DIP],
-                           hand.pixels[INDEX_PIP], f.radius_m, f.beyond_tip, f.min_contrast)
+                           hand.pixels[INDEX_PIP], f.radius_m, self.offsets, f.min_contrast)
         if apex is None:
             return None
         self._direction_camera = apex.direction_camera

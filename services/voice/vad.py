@@ -181,7 +181,10 @@ class Endpointer:
             babble_end = len(recent) == end_frames and sum(recent) <= most_voiced and self.babble
             if pause_frames and silent_run == pause_frames and silent_run < end_frames and not babble_end \
                     and voiced_total * cfg.frame_ms >= cfg.min_speech_ms:
-                yield Utterance(np.concatenate(speech), time.perf_counter(), voiced_total * cfg.frame_ms,
+                # the pause's silence repeated to the hangover's length: the recogniser hears what it would
+                # hear at the end (measured: German "lernmodus" cut 90 ms after it was heard as "leh, modus")
+                tail = np.resize(np.concatenate(speech[-pause_frames:]), (end_frames - pause_frames) * len(frame))
+                yield Utterance(np.concatenate(speech + [tail]), time.perf_counter(), voiced_total * cfg.frame_ms,
                                 spoken_from, spoken_to, final=False)
             if silent_run >= end_frames or babble_end:
                 speech_ms = voiced_total * cfg.frame_ms
