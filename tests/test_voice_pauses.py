@@ -75,16 +75,18 @@ def test_speech_after_a_pause_makes_its_guess_stale(audio_dir):
 
 
 class CountingWhisper:
-    """The bundled Whisper, with the length of every audio it was given."""
+    """The bundled Whisper, with the length of every audio it was given, and the audio."""
 
     name = "whisper"
 
     def __init__(self):
         self.whisper = WhisperEngine(EngineConfig(), load_vocabulary())
         self.calls: list[int] = []
+        self.audio: list[np.ndarray] = []
 
     def transcribe(self, audio, expected=None):
         self.calls.append(len(audio))
+        self.audio.append(np.array(audio))
         return self.whisper.transcribe(audio, expected)
 
 
@@ -99,6 +101,7 @@ def run_service(broker, client, counting, path):
     settings = VoiceSettings(audio=AudioConfig(kind=AudioKind.file, path=path, real_time=False))
     service = VoiceService(settings, bus, recognizer=counting)
     counting.calls.clear()
+    counting.audio.clear()
     bus.start(wait_s=10)
     try:
         service.start()
@@ -112,11 +115,15 @@ def run_service(broker, client, counting, path):
 
 def test_the_guess_made_at_the_pause_is_the_answer(broker, client, counting, audio_dir):
     samples = np.concatenate([spoken("take point", audio_dir), silence(1.0)])
-    guess, _final = Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True)
+    # a microphone's hiss: the guess (the pause's 90 ms repeated) and the final utterance differ sample by sample
+    hiss = np.random.default_rng(5).normal(0.0, 20.0, len(samples))
+    samples = np.clip(samples + hiss, -32768, 32767).astype(np.int16)
+    guess, final = Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True)
+    assert not np.array_equal(guess.audio, final.audio)
     rec = run_service(broker, client, counting, write_wav(audio_dir / "one.wav", samples))
     assert [i.command for i in rec.of(Intent)] == [Command.take_point]
     # recognised once, at the pause: not again after the hangover
-    assert counting.calls == [len(guess.audio)]
+    assert counting.calls == [len(guess.audio)] and np.array_equal(counting.audio[0], guess.audio)
 
 
 def test_a_guess_made_stale_by_more_speech_is_not_the_answer(broker, client, counting, audio_dir):

@@ -82,14 +82,15 @@ class Understander:
         phrases = []
         for command, entry in self.vocab.commands.items():
             if command in allowed:
-                phrases += [entry.phrases[0] + self._unit_word(entry.slot.unit) if entry.slot else entry.phrases[0]] \
-                    + entry.phrases[1:]
+                unit = self._unit_word(entry.slot.unit) if entry.slot else ""
+                phrases += [entry.phrases[0] + unit] + entry.phrases[1:]
         return phrases
 
     def _unit_word(self, unit: str) -> str:
-        """" percent" after "set speed": a number in the prompt is what Whisper then hears (measured on the
-        tuning voices: with "set speed 50 percent", 12 of 384 slot commands were taken as 50, "thirty" among
-        them; with the unit alone 2 wrong and 3 % fewer right)."""
+        """The unit after a slot command's phrase ("set speed" + " percent"), never a value: a number in the
+        prompt is what Whisper then hears (measured on the tuning voices: with "set speed 50 percent", 12 of
+        384 slot commands were taken as 50, "thirty" among them; with the unit alone 2 wrong and 3 % fewer
+        right). '' for a unit without words (joint)."""
         words = self.vocab.units.get(unit)
         return f" {words[0]}" if words else ""
 
