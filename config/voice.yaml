@@ -26,4 +26,6 @@ engine:
   compute_type: int8
   cpu_threads: 2
   beam_size: 1
+  window: auto              # spliced: the encoder reads the utterance and a little silence, not all 30 s;
+                            # whole; auto: spliced for tiny.en (measured), whole for others
 min_confidence: 0.5         # phrase match x (0.5 + 0.5 x recogniser confidence)

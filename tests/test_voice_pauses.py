@@ -84,10 +84,10 @@ class CountingWhisper:
         self.calls: list[int] = []
         self.audio: list[np.ndarray] = []
 
-    def transcribe(self, audio, expected=None):
+    def transcribe(self, audio, expected=None, quick=False):
         self.calls.append(len(audio))
         self.audio.append(np.array(audio))
-        return self.whisper.transcribe(audio, expected)
+        return self.whisper.transcribe(audio, expected, quick)
 
 
 @pytest.fixture(scope="module")
@@ -124,6 +124,18 @@ def test_the_guess_made_at_the_pause_is_the_answer(broker, client, counting, aud
     assert [i.command for i in rec.of(Intent)] == [Command.take_point]
     # recognised once, at the pause: not again after the hangover
     assert counting.calls == [len(guess.audio)] and np.array_equal(counting.audio[0], guess.audio)
+
+
+def test_a_guess_the_fast_path_cannot_decide_is_recognised_again_at_the_end(broker, client, counting, audio_dir):
+    samples = np.concatenate([spoken("take point", audio_dir), silence(1.0)])
+    guess, final = Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True)
+    counting.whisper.LOOP_TOKENS, counting.whisper.LOOP_TOKENS_PER_S = 1, 0  # every spliced decoding a loop
+    try:
+        rec = run_service(broker, client, counting, write_wav(audio_dir / "undecided.wav", samples))
+    finally:
+        del counting.whisper.LOOP_TOKENS, counting.whisper.LOOP_TOKENS_PER_S
+    assert [i.command for i in rec.of(Intent)] == [Command.take_point]  # the whole window's, after the hangover
+    assert counting.calls == [len(guess.audio), len(final.audio)]
 
 
 def test_a_guess_made_stale_by_more_speech_is_not_the_answer(broker, client, counting, audio_dir):

@@ -82,6 +82,58 @@ def test_whisper_hears_commands_in_several_voices(audio_dir, whisper, text, voic
     assert (understood.outcome, understood.command, understood.slots) == (Outcome.intent, command, slots), transcript
 
 
+class EncoderSpy:
+    """The real CTranslate2 Whisper model, counting the mel frames each encoding reads."""
+
+    def __init__(self, model):
+        self.model, self.frames = model, []
+
+    def __getattr__(self, name):
+        return getattr(self.model, name)
+
+    def encode(self, features, **kwargs):
+        self.frames.append(features.shape[-1])
+        return self.model.encode(features, **kwargs)
+
+
+def test_whisper_encodes_the_utterance_and_a_little_silence_not_a_whole_window(audio_dir, whisper):
+    # the rest of Whisper's 30 s window is silence's encoding, made once: a window cut short instead made
+    # Whisper say "delete, delete, delete, ..." up to its token limit (delete is asked to be confirmed)
+    audio = spoken("delete", audio_dir, voice=("espeak", "en-us", 150))
+    spy = whisper.model.model = EncoderSpy(whisper.model.model)
+    try:
+        transcript = whisper.transcribe(audio)
+    finally:
+        whisper.model.model = spy.model
+    speech_frames = len(audio) // 160
+    assert len(spy.frames) == 1 and abs(spy.frames[0] - (speech_frames + 800)) <= 2, spy.frames
+    # once or twice ("delete, delete": a repeated command is the command), not until the token limit
+    assert transcript.text.lower().count("delete") <= 2, transcript
+    understood = Understander(load_vocabulary(), 0.5).understand(transcript.text, transcript.confidence, None)
+    assert (understood.outcome, understood.command) == (Outcome.confirm, Command.delete), transcript
+
+
+
+def test_what_the_spliced_window_would_not_take_is_decided_on_the_whole_window(audio_dir, whisper):
+    # a loop is a transcript longer than the audio can hold: with no room at all, every one is a loop
+    audio = spoken("take point", audio_dir, voice=("espeak", "en-us", 150))
+    spy = whisper.model.model = EncoderSpy(whisper.model.model)
+    whisper.LOOP_TOKENS, whisper.LOOP_TOKENS_PER_S = 1, 0
+    try:
+        transcript = whisper.transcribe(audio)
+        quiet = whisper.transcribe(np.zeros(16000, np.int16))  # a second of silence: no speech on either
+        # a guess at a pause leaves it undecided (the recogniser cannot be stopped if speech goes on)
+        guess = whisper.transcribe(audio, quick=True)
+    finally:
+        whisper.model.model = spy.model
+        del whisper.LOOP_TOKENS, whisper.LOOP_TOKENS_PER_S
+    assert spy.frames[1] == 3000 and spy.frames[3] == 3000 and len(spy.frames) == 5, spy.frames
+    assert not guess.decided
+    understood = Understander(load_vocabulary(), 0.5).understand(transcript.text, transcript.confidence, None)
+    assert (understood.outcome, understood.command) == (Outcome.intent, Command.take_point), transcript
+    assert quiet.no_speech or not quiet.text, quiet
+
+
 def voice_env(path, **extra):
     return {"NOCODE_AUDIO__KIND": "file", "NOCODE_AUDIO__PATH": str(path), **extra}
 

@@ -83,6 +83,12 @@ class EngineKind(StrEnum):
     pocketsphinx = "pocketsphinx"
 
 
+class EncoderWindow(StrEnum):
+    auto = "auto"
+    spliced = "spliced"
+    whole = "whole"
+
+
 class EngineConfig(BaseModel):
     model_config = ConfigDict(extra="forbid")
     kind: EngineKind = EngineKind.whisper
@@ -96,6 +102,15 @@ class EngineConfig(BaseModel):
     language: str | None = Field(None, description="What Whisper listens for; None: the vocabulary's language.")
     no_speech_max: float = Field(0.6, ge=0, le=1, description="Whisper's no-speech probability above which "
                                                               "an utterance is noise.")
+    window: EncoderWindow = Field(EncoderWindow.auto, description=(
+        "Whisper reads 30 s windows. spliced: its encoder reads the utterance and encoder_silence_s of silence "
+        "after it, and the rest of the window is silence's encoding, made once; what that would not take (a "
+        "loop, no speech) is decided on the whole window. Measured on the tuning voices (tiny.en, 240 "
+        "utterances): recognition 630 -> 210 ms p50, right commands 212 -> 216; base in German: 22 -> 3 of "
+        "40 right. whole: all 30 s each time. auto: spliced for the bundled tiny.en, whole for other models."))
+    encoder_silence_s: float = Field(8.0, ge=0.2, le=25, description=(
+        "spliced: the silence encoded with the utterance, the first half of which keeps that encoding "
+        "(tuning voices: 4 s 176 ms p50 and 6 of 240 decoded again, 8 s 213 ms and 2, 12 s 254 ms and 2)."))
     pronunciations: dict[str, str] = Field(
         default_factory=lambda: {"teleoperation": "T EH L AH AA P ER EY SH AH N"},
         description="pocketsphinx: words its dictionary lacks, in CMU phones.")

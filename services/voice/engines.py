@@ -11,8 +11,8 @@ from typing import Protocol
 
 import numpy as np
 
-from services.voice.config import EngineConfig, EngineKind
-from services.voice.models import ModelError, bundled_model
+from services.voice.config import EncoderWindow, EngineConfig, EngineKind
+from services.voice.models import ModelError, WhisperModelName, bundled_model, resolved
 from shared.vocabulary import Vocabulary
 
 
@@ -25,13 +25,15 @@ class Transcript:
     text: str
     confidence: float  # 0-1, the engine's own
     no_speech: bool = False
+    decided: bool = True  # False: a quick guess left it to the utterance's final recognition
 
 
 class Recognizer(Protocol):
     name: str
 
-    def transcribe(self, audio: np.ndarray, expected: list[str] | None = None) -> Transcript:
-        """`expected`: the phrases that make sense now (the current state's commands), as a hint."""
+    def transcribe(self, audio: np.ndarray, expected: list[str] | None = None, quick: bool = False) -> Transcript:
+        """`expected`: the phrases that make sense now (the current state's commands), as a hint. `quick`: a
+        guess, which may leave what its fast path cannot decide undecided (the utterance may still go on)."""
 
 
 def command_prompt(phrases: list[str], heading: str) -> str:
@@ -43,7 +45,15 @@ def all_phrases(vocabulary: Vocabulary) -> list[str]:
 
 
 class WhisperEngine:
+    """faster-whisper's model and tokenizer. With `window: spliced` an utterance is decoded as faster-whisper
+    decodes a window (greedy or beam, no timestamps, the prompt as previous text), on a window spliced from
+    the utterance's own encoding and silence's: the encoder's cost grows with what it reads, and a window cut
+    short instead makes Whisper repeat the command until its token limit."""
+
     name = "whisper"
+    FRAMES_PER_S = 100  # mel frames; the encoder halves them
+    WINDOW_FRAMES = 3000
+    LOOP_TOKENS, LOOP_TOKENS_PER_S = 12, 8  # what an utterance's transcript can hold: tokens, and more per second
 
     def __init__(self, cfg: EngineConfig, vocabulary: Vocabulary):
         os.environ.setdefault("HF_HUB_OFFLINE", "1")  # never reach for a hub at run time
@@ -64,11 +74,27 @@ class WhisperEngine:
         self.cfg = cfg
         self.heading = vocabulary.prompt_heading
         self.default_prompt = command_prompt(all_phrases(vocabulary), self.heading)
+        self._silence = None
+        self.fallbacks = 0  # spliced decodings done again on the whole window (see _transcribe_spliced)
+        if cfg.window is EncoderWindow.spliced or (cfg.window is EncoderWindow.auto and cfg.model_path is None and
+                                                   resolved(cfg.model, self.language) is WhisperModelName.tiny_en):
+            from faster_whisper.tokenizer import Tokenizer
+            from faster_whisper.transcribe import get_suppressed_tokens
 
-    def transcribe(self, audio: np.ndarray, expected: list[str] | None = None) -> Transcript:
+            self._silence = self._encode(np.zeros((self.model.model.n_mels, self.WINDOW_FRAMES), np.float32))
+            self._tokenizer = Tokenizer(self.model.hf_tokenizer, self.model.model.is_multilingual,
+                                        task="transcribe", language=self.language)
+            self._suppressed = list(get_suppressed_tokens(self._tokenizer, [-1]))  # faster-whisper's default
+
+    def transcribe(self, audio: np.ndarray, expected: list[str] | None = None, quick: bool = False) -> Transcript:
         # measured: prompting with only the phrases valid now lifts accuracy (clean 83 → 90 %, 10 dB 69 → 76 %)
         prompt = command_prompt(expected, self.heading) if expected else self.default_prompt
         samples = audio.astype(np.float32) / 32768.0
+        if self._silence is None:
+            return self._transcribe_window(samples, prompt)
+        return self._transcribe_spliced(samples, prompt, quick)
+
+    def _transcribe_window(self, samples: np.ndarray, prompt: str) -> Transcript:
         segments, _info = self.model.transcribe(
             samples, language=self.language, beam_size=self.cfg.beam_size, initial_prompt=prompt,
             condition_on_previous_text=False, without_timestamps=True, vad_filter=False, temperature=0.0)
@@ -79,6 +105,48 @@ class WhisperEngine:
         logprob = float(np.mean([s.avg_logprob for s in segments]))
         no_speech = max(s.no_speech_prob for s in segments) > self.cfg.no_speech_max
         return Transcript(text, math.exp(logprob), no_speech)
+
+    def _encode(self, features: np.ndarray) -> np.ndarray:
+        import ctranslate2
+
+        view = ctranslate2.StorageView.from_array(np.ascontiguousarray(features[None], dtype=np.float32))
+        return np.array(self.model.model.encode(view, to_cpu=True))
+
+    def _transcribe_spliced(self, samples: np.ndarray, prompt: str, quick: bool) -> Transcript:
+        import ctranslate2
+        from faster_whisper.audio import pad_or_trim
+
+        features = self.model.feature_extractor(samples)
+        speech = min(features.shape[-1] - 1, self.WINDOW_FRAMES)  # its last frame is the extractor's padding
+        silence = int(self.cfg.encoder_silence_s * self.FRAMES_PER_S)
+        encoded = self._encode(pad_or_trim(features[:, :speech], min(speech + silence, self.WINDOW_FRAMES)))
+        # the encoding of the utterance and the first half of the silence after it (they saw each other, as in
+        # a whole window); the rest is silence's
+        kept = min((speech + silence // 2) // 2, encoded.shape[1])
+        window = self._silence.copy()
+        window[:, :kept] = encoded[:, :kept]
+        tokenizer = self._tokenizer
+        previous = tokenizer.encode(" " + prompt.strip())
+        tokens = self.model.get_prompt(tokenizer, previous, without_timestamps=True)
+        seconds = len(samples) / self.model.feature_extractor.sampling_rate
+        most = self.LOOP_TOKENS + int(self.LOOP_TOKENS_PER_S * seconds)
+        result = self.model.model.generate(
+            ctranslate2.StorageView.from_array(window), [tokens], beam_size=self.cfg.beam_size,
+            max_length=min(len(tokens) + most, self.model.max_length), return_scores=True,
+            return_no_speech_prob=True, suppress_blank=True, suppress_tokens=self._suppressed)[0]
+        ids = result.sequences_ids[0]
+        text = tokenizer.decode(ids).strip()
+        if len(ids) >= most or not text or result.no_speech_prob > self.cfg.no_speech_max:
+            # the spliced window is the fast path for speech; what it would not take is decided on the whole
+            # window: a loop, more than the audio can hold ("get, get, get, ...", made of a short word now and
+            # then: 2 of 240 tuning clips), or no speech heard. Not for a guess: the recogniser cannot be
+            # stopped, and speech going on would find it busy for 600 ms
+            if quick:
+                return Transcript(text, 0.0, decided=False)
+            self.fallbacks += 1
+            return self._transcribe_window(samples, prompt)
+        logprob = result.scores[0] * len(ids) / (len(ids) + 1)  # faster-whisper's average log probability
+        return Transcript(text, math.exp(logprob))
 
 
 class PocketsphinxEngine:
@@ -120,7 +188,7 @@ class PocketsphinxEngine:
         hyp = self.decoder.hyp()
         return "" if hyp is None else hyp.hypstr
 
-    def transcribe(self, audio: np.ndarray, expected: list[str] | None = None) -> Transcript:
+    def transcribe(self, audio: np.ndarray, expected: list[str] | None = None, quick: bool = False) -> Transcript:
         commanded = self._decode("commands", audio)
         if not commanded:
             return Transcript("", 0.0, no_speech=True)

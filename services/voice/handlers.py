@@ -114,15 +114,18 @@ class VoiceService:
             self.guess[2].cancel()  # no-op once it runs: the recogniser finishes it first
         phrases = self.understander.expected_phrases(self.allowed)
         self.guess = (pause.spoken_to, phrases, self.recognising.submit(self.recognizer.transcribe, pause.audio,
-                                                                        phrases))
+                                                                        phrases, True))
 
     def _transcript(self, audio, spoken: tuple[float, float] | None):
-        """The guess made at the pause when no speech came after it and the same phrases apply; else now."""
+        """The guess made at the pause when no speech came after it, the same phrases apply and it decided;
+        else now."""
         phrases = self.understander.expected_phrases(self.allowed)
         guess, self.guess = self.guess, None
         if guess is not None and spoken is not None and guess[0] == spoken[1] and guess[1] == phrases:
-            return guess[2].result()
-        if guess is not None:
+            transcript = guess[2].result()
+            if transcript.decided:
+                return transcript
+        elif guess is not None:
             guess[2].cancel()
         return self.recognising.submit(self.recognizer.transcribe, audio, phrases).result()
 

@@ -30,9 +30,14 @@ class WhisperModelName(StrEnum):
     base = "base"
 
 
-def bundled_model(name: WhisperModelName, language: str) -> Path:
+def resolved(name: WhisperModelName, language: str) -> WhisperModelName:
     if name is WhisperModelName.auto:
-        name = WhisperModelName.tiny_en if language == "en" else WhisperModelName.base
+        return WhisperModelName.tiny_en if language == "en" else WhisperModelName.base
+    return name
+
+
+def bundled_model(name: WhisperModelName, language: str) -> Path:
+    name = resolved(name, language)
     if name is WhisperModelName.tiny_en:
         if language != "en":
             raise ModelError(f"Whisper tiny.en knows English only, the vocabulary is '{language}': "

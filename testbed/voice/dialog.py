@@ -183,7 +183,11 @@ class SimulatedUser:
             except queue.Empty:
                 return False  # nothing came back: say it again
             if isinstance(msg, Utterance):
-                said.heard.append(f"{msg.text!r} {msg.outcome.value} {msg.reason}".strip())
+                # when it came after the true end of speech, and how much of that was recognition (the
+                # service's own endpoint → publish): the rest is endpointing
+                said.heard.append(f"{msg.text!r} {msg.outcome.value} {msg.reason}".strip()
+                                  + f" [{1000 * (at - end):.0f} ms after the speech, {1000 * msg.latency_s:.0f} after"
+                                    " the endpoint]")
                 if msg.outcome is UtteranceOutcome.confirm:  # yes only to what the user meant
                     meant = msg.command is not None and msg.command.value == command
                     answer, _ = self.next_wording("yes" if meant else "no")
