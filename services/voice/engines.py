@@ -75,13 +75,13 @@ class WhisperEngine:
         self.heading = vocabulary.prompt_heading
         self.default_prompt = command_prompt(all_phrases(vocabulary), self.heading)
         self._silence = None
-        self.fallbacks = 0  # spliced decodings done again on the whole window (see _transcribe_spliced)
         if cfg.window is EncoderWindow.spliced or (cfg.window is EncoderWindow.auto and cfg.model_path is None and
                                                    resolved(cfg.model, self.language) is WhisperModelName.tiny_en):
             from faster_whisper.tokenizer import Tokenizer
             from faster_whisper.transcribe import get_suppressed_tokens
 
-            self._silence = self._encode(np.zeros((self.model.model.n_mels, self.WINDOW_FRAMES), np.float32))
+            self._silence = np.array(self.model.encode(np.zeros((self.model.model.n_mels, self.WINDOW_FRAMES),
+                                                                np.float32)))
             self._tokenizer = Tokenizer(self.model.hf_tokenizer, self.model.model.is_multilingual,
                                         task="transcribe", language=self.language)
             self._suppressed = list(get_suppressed_tokens(self._tokenizer, [-1]))  # faster-whisper's default
@@ -106,20 +106,15 @@ class WhisperEngine:
         no_speech = max(s.no_speech_prob for s in segments) > self.cfg.no_speech_max
         return Transcript(text, math.exp(logprob), no_speech)
 
-    def _encode(self, features: np.ndarray) -> np.ndarray:
-        import ctranslate2
-
-        view = ctranslate2.StorageView.from_array(np.ascontiguousarray(features[None], dtype=np.float32))
-        return np.array(self.model.model.encode(view, to_cpu=True))
-
     def _transcribe_spliced(self, samples: np.ndarray, prompt: str, quick: bool) -> Transcript:
-        import ctranslate2
         from faster_whisper.audio import pad_or_trim
+        from faster_whisper.transcribe import get_ctranslate2_storage
 
         features = self.model.feature_extractor(samples)
         speech = min(features.shape[-1] - 1, self.WINDOW_FRAMES)  # its last frame is the extractor's padding
         silence = int(self.cfg.encoder_silence_s * self.FRAMES_PER_S)
-        encoded = self._encode(pad_or_trim(features[:, :speech], min(speech + silence, self.WINDOW_FRAMES)))
+        encoded = np.array(self.model.encode(pad_or_trim(features[:, :speech],
+                                                         min(speech + silence, self.WINDOW_FRAMES))))
         # the encoding of the utterance and the first half of the silence after it (they saw each other, as in
         # a whole window); the rest is silence's
         kept = min((speech + silence // 2) // 2, encoded.shape[1])
@@ -131,7 +126,7 @@ class WhisperEngine:
         seconds = len(samples) / self.model.feature_extractor.sampling_rate
         most = self.LOOP_TOKENS + int(self.LOOP_TOKENS_PER_S * seconds)
         result = self.model.model.generate(
-            ctranslate2.StorageView.from_array(window), [tokens], beam_size=self.cfg.beam_size,
+            get_ctranslate2_storage(window), [tokens], beam_size=self.cfg.beam_size,
             max_length=min(len(tokens) + most, self.model.max_length), return_scores=True,
             return_no_speech_prob=True, suppress_blank=True, suppress_tokens=self._suppressed)[0]
         ids = result.sequences_ids[0]
@@ -143,7 +138,6 @@ class WhisperEngine:
             # stopped, and speech going on would find it busy for 600 ms
             if quick:
                 return Transcript(text, 0.0, decided=False)
-            self.fallbacks += 1
             return self._transcribe_window(samples, prompt)
         logprob = result.scores[0] * len(ids) / (len(ids) + 1)  # faster-whisper's average log probability
         return Transcript(text, math.exp(logprob))
