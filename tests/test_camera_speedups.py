@@ -1,6 +1,9 @@
-"""The two shortcuts that make a frame fit the camera's period, each against the library it replaces: depth
+"""The shortcuts that make a frame fit the camera's period, each against the library it replaces: depth
 aligned where it is read against rs.align on the whole image, and the landmark model followed on LiteRT
-against MediaPipe's own VIDEO mode."""
+against MediaPipe's own VIDEO mode; and what the camera loop keeps out of the garbage collector's way."""
+
+import gc
+import threading
 
 import numpy as np
 import pyrealsense2 as rs
@@ -9,6 +12,7 @@ import pytest
 from shared.camera.align import AlignedDepth, DepthToColor, UnsupportedDistortion
 from shared.camera.config import FilterConfig, SourceConfig, TrackingConfig
 from shared.camera.hands import INDEX_DIP, INDEX_TIP, LandmarkModelTracker, MediaPipeHandTracker
+from shared.camera.loop import CameraLoop
 from shared.camera.postprocess import FilteredDepth
 from shared.camera.source import RealSenseSource
 from testbed.vision import scenarios as S
@@ -130,6 +134,32 @@ def test_the_source_reads_the_same_depth_as_the_sdk_would_give(recording):
         np.testing.assert_array_equal(frame.depth[:, :], want)
         assert frame.filter_s > 0
     mine.close()
+
+
+def test_what_the_camera_loop_opened_with_is_never_walked_by_a_collection_during_frames(recording):
+    """A full collection walks every object the collector tracks (a 60-75 ms stall once the models are
+    loaded): the loop freezes what exists once the source is open, so the frames' collections skip it."""
+    opened, seen, done = [], [], threading.Event()
+
+    def on_open(source):
+        opened.append({"pipeline made at open": [source]})  # a container: tracked by the collector
+
+    def on_frame(source, frame):
+        if not seen:
+            tracked = gc.get_objects()  # every generation the collector walks; frozen objects are not in it
+            seen.append(any(o is opened[0] for o in tracked))
+            loop.stopping.set()
+            done.set()
+
+    loop = CameraLoop(lambda: RealSenseSource(SourceConfig(path=recording.path, real_time=False), FilterConfig()),
+                      1.0, lambda state, detail: None, on_frame, on_open)
+    try:
+        loop.start()
+        assert done.wait(30), "no frame from the recording"
+        loop.stop()
+        assert seen == [False], "what the loop opened with is still walked by full collections"
+    finally:
+        gc.unfreeze()  # the rest of the test process collects as usual
 
 
 def test_a_lens_the_mapping_does_not_model_is_refused():

@@ -3,6 +3,7 @@ state, reopen it after a fault."""
 
 from __future__ import annotations
 
+import gc
 import logging
 import threading
 from collections.abc import Callable
@@ -36,6 +37,15 @@ def check_source(source: SourceConfig, filters: FilterConfig, tracking: Tracking
             probe.close()
 
 
+def spare_frames_full_collections() -> None:
+    """Everything allocated so far (modules, models, the pipeline) moved out of the garbage collector's
+    reach. Why: a full collection walks every object it tracks, ~100 000 once the hand models are loaded,
+    and one took 55-82 ms, two camera periods, in the middle of a frame (measured in a 6 s recording's
+    pipeline); objects frozen here are never walked again."""
+    gc.collect()
+    gc.freeze()
+
+
 class CameraLoop:
     """Opens a source, feeds each frame to `on_frame`, reports the camera's state, reopens it after a fault."""
 
@@ -60,6 +70,7 @@ class CameraLoop:
                 self.report(CameraState.starting, source.description)
                 source.open()
                 self.on_open(source)
+                spare_frames_full_collections()
                 self.report(CameraState.streaming, source.description)
                 for frame in source.frames():
                     if self.stopping.is_set():

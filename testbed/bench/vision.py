@@ -28,6 +28,7 @@ from services.vision.config import MarkerConfig, VisionSettings
 from services.vision.pipeline import FingertipPipeline
 from shared.camera.config import FilterConfig, SourceConfig
 from shared.camera.hands import hand_tracker
+from shared.camera.loop import spare_frames_full_collections
 from shared.camera.source import RealSenseSource
 from shared.config import load_settings
 from shared.messages import TrackingState
@@ -51,6 +52,7 @@ def _run(path: Path, tracker, profile: FingerProfile, filters: FilterConfig, cal
     source.open()
     pipeline = FingertipPipeline(source.intrinsics, tracker, MarkerConfig(), TRACKING, profile)
     calibrator = Calibrator(profile.user, S.CALIBRATION_REFERENCE, 10)
+    spare_frames_full_collections()  # as the service's camera loop does once its pipeline is made
     rows = []
     for frame in _read_ahead(source.frames()):
         t0 = time.perf_counter()
@@ -68,10 +70,27 @@ def _run(path: Path, tracker, profile: FingerProfile, filters: FilterConfig, cal
 def _read_ahead(frames, batch: int = 30):
     """The recording's frames a second at a time, then processed: reading a recording costs 13 ms of CPU a
     frame (a camera's frames cost next to nothing), and a reader running beside the pipeline would be
-    measured as the pipeline's time."""
+    measured as the pipeline's time. librealsense goes on decoding the next frames in its own threads for a
+    while after a batch is read (measured: the first frame of a batch 4-5 ms slower): a batch is processed
+    once they have gone idle."""
     frames = iter(frames)
     while chunk := list(itertools.islice(frames, batch)):
+        _until_other_threads_idle()
         yield from chunk
+
+
+def _until_other_threads_idle(poll_s: float = 0.005, idle_cpu_s: float = 0.0005, limit_s: float = 2.0) -> None:
+    """Until the process's other threads use less than `idle_cpu_s` of CPU in a `poll_s` (or `limit_s` ends)."""
+    def others() -> float:
+        return time.process_time() - time.thread_time()
+
+    last, ends = others(), time.monotonic() + limit_s
+    while time.monotonic() < ends:
+        time.sleep(poll_s)
+        now = others()
+        if now - last < idle_cpu_s:
+            return
+        last = now
 
 
 def _pointing_frames(rng, takes: list[tuple[str, int]], max_pitch: float = 0.0) -> list:
