@@ -112,6 +112,26 @@ def test_commands_outside_the_limits_are_refused_before_anything_moves(robot):
     assert np.allclose(robot.state().tcp_pose, start, atol=1e-9)
 
 
+def test_a_servo_stream_is_judged_against_the_tcp_now_not_the_last_published_state(robot, broker):
+    """With states published once a second, a stream at 5 cm/s runs 20 mm (the jump limit) ahead of the
+    last published TCP within 0.4 s; the robot itself follows it within a few mm."""
+    robot.bridge.stop()
+    robot.bridge = ServiceProcess("robot_bridge", broker.files, env={
+        **robot.bridge.env, "NOCODE_STATE_RATE_HZ": "1"}).start()
+    robot.bridge.wait_online()
+    start = robot.state(timeout_s=10).tcp_pose
+    sent = []
+    for i in range(1, 101):  # 40 mm in 0.8 s, a target every 8 ms as the teleop stream sends them
+        sent.append(robot.send({"kind": "servo", "pose": shifted(start, dy=0.0004 * i), "period_s": 0.008}))
+        time.sleep(0.008)
+    robot.send({"kind": "stop"})
+    ids = {f.command_id for f in sent}
+    refused = [r for r in robot.rec.of(RobotResult) if r.command_id in ids and r.outcome is RobotOutcome.refused]
+    assert not refused, refused[0].detail
+    end = robot.state(lambda s: not s.moving, timeout_s=10).tcp_pose
+    assert end[1] - start[1] > 0.03, "the robot followed the stream"
+
+
 def test_malformed_command_is_answered_on_the_error_topic(robot):
     robot.rec.bus.publish_raw(topics.ROBOT_COMMAND.topic("cell1", "cli"), json.dumps(
         {"command_id": "bad", "action": {"kind": "move_to", "pose": [0, 0, 0, 0, 0, 0], "speed_mps": -1,
