@@ -70,7 +70,9 @@ def _need(tool: str) -> str:
 
 
 def _to_16k(src: Path, dst: Path) -> None:
-    subprocess.run([_need("sox"), str(src), "-r", str(RATE), "-c", "1", "-b", "16", str(dst)], check=True,
+    # -R: sox dithers with a random seed otherwise, so every synthesis of a phrase differed (by a few LSB, enough
+    # to flip a borderline recognition: German "lernmodus" heard as "im modus" in one test run in three)
+    subprocess.run([_need("sox"), "-R", str(src), "-r", str(RATE), "-c", "1", "-b", "16", str(dst)], check=True,
                    capture_output=True)
 
 
