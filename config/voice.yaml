@@ -11,6 +11,7 @@ vad:
   preroll_ms: 300           # audio kept from before speech starts
   hangover_ms: 400          # silence that ends an utterance
   speculate_ms: 90          # silence after which the speech so far is recognised already (0: off)
+  early_end_ms: 250         # a whole command said exactly ends here, before the hangover (0: off)
   max_utterance_s: 6        # longer speech is chatter, not a command
   # people talking behind the user (babble): with silero these apply only while most of the last ~5 s was
   # speech (babble_when_heard); with webrtc always, and they cost accuracy in loud steady noise there

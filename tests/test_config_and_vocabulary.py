@@ -81,3 +81,12 @@ def test_vocabulary_has_every_command_and_no_phrase_twice():
     assert set(vocab.commands) == set(Command)
     phrases = [p for entry in vocab.commands.values() for p in entry.phrases]
     assert len(phrases) == len(set(phrases))
+
+
+@pytest.mark.parametrize("vad", [{"early_end_ms": 400}, {"early_end_ms": 60}, {"speculate_ms": 0}])
+def test_an_early_end_outside_the_pause_and_the_hangover_is_refused(vad):
+    from services.voice.config import VadConfig
+
+    with pytest.raises(ValueError, match="early_end_ms"):
+        VadConfig(**vad)
+    assert VadConfig(**{**vad, "early_end_ms": 0}).early_end_ms == 0  # off: nothing to check

@@ -216,3 +216,29 @@ def test_the_prompt_names_a_slot_commands_unit_but_no_value(nlu):
     phrases = nlu.expected_phrases(PLAYBACK | {C.joint})
     assert {"set speed percent", "set acceleration percent", "set blend mm", "joint"} <= set(phrases)
     assert not any(ch.isdigit() for phrase in phrases for ch in phrase)
+
+
+TELEOP = {C.help, C.home, C.stop, C.switch, C.only_x, C.axes_xy, C.lock}
+
+
+@pytest.mark.parametrize("heard,allowed,whole", [
+    ("Stop.", TELEOP, True),  # "stop robot" goes on from it, but is the same command
+    ("switch", TELEOP, True),
+    ("only x", TELEOP, False),  # "only x and y" may follow
+    ("only x", TELEOP - {C.axes_xy}, True),  # unless that is not allowed now
+    ("only x and y", TELEOP, True),
+    ("set speed fifty", PLAYBACK, False),  # its unit may follow
+    ("set speed fifty percent", PLAYBACK, True),
+    ("load", PLAYBACK, False),  # a program's name may follow
+    ("load pallet", PLAYBACK, False),  # ... and have more words
+    ("help me", TEACHING, False),  # not a phrase said exactly
+    ("take point", PLAYBACK, False),  # not allowed now
+])
+def test_a_whole_command_is_one_nothing_the_user_may_add_would_change(nlu, heard, allowed, whole):
+    assert nlu.whole_command(heard, allowed) is whole
+
+
+def test_an_answer_is_whole_while_a_question_is_open(nlu):
+    assert nlu.understand("delete", 0.9, TEACHING).outcome is Outcome.confirm
+    assert nlu.whole_command("yes", TEACHING) and nlu.whole_command("No.", TEACHING)
+    assert not nlu.whole_command("delete", TEACHING)

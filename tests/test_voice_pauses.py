@@ -47,8 +47,10 @@ def silence(seconds: float) -> np.ndarray:
 
 def test_a_pause_yields_the_speech_so_far_before_the_utterance_ends(audio_dir):
     samples = np.concatenate([spoken("take point", audio_dir), silence(1.0), spoken("begin", audio_dir)])
-    heard = list(Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True))
-    assert [u.final for u in heard] == [False, True, False, True]
+    everything = list(Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True))
+    # the pause, the point where a whole command may end early, the end
+    assert [(u.final, u.early) for u in everything] == [(False, False), (False, True), (True, False)] * 2
+    early, heard = [u for u in everything if u.early], [u for u in everything if not u.early]
     cfg = VadConfig()
     frame = cfg.frame_ms * RATE // 1000
     pause_frames = cfg.speculate_ms // cfg.frame_ms
@@ -63,6 +65,11 @@ def test_a_pause_yields_the_speech_so_far_before_the_utterance_ends(audio_dir):
         assert guess.spoken_to == final.spoken_to
     finals = list(Endpointer(VadConfig()).utterances(frames_of(samples)))
     assert len(finals) == 2 and all(np.array_equal(a.audio, b.audio) for a, b in zip(finals, heard[1::2]))
+    for checkpoint, final in zip(early, heard[1::2]):  # the speech so far, no more silence than early_end_ms
+        assert checkpoint.spoken_to == final.spoken_to
+        assert np.array_equal(checkpoint.audio, final.audio[:len(checkpoint.audio)])
+        silent_frames = (len(final.audio) - len(checkpoint.audio)) // frame
+        assert silent_frames == cfg.hangover_ms // cfg.frame_ms - -(-cfg.early_end_ms // cfg.frame_ms)
 
 
 def test_speech_after_a_pause_makes_its_guess_stale(audio_dir):
@@ -95,11 +102,14 @@ def counting():
     return CountingWhisper()
 
 
-def run_service(broker, client, counting, path):
+def run_service(broker, client, counting, path, state: FsmState | None = None):
+    """state: the FSM's, as if it had been published (None: not known, every command heard is sent on)."""
     rec = client().watch(topics.UTTERANCE, "voice").watch(topics.INTENT, "voice").start()
     bus = Bus(bus_settings(broker.files), "cell1", "voice", persistent=False)
     settings = VoiceSettings(audio=AudioConfig(kind=AudioKind.file, path=path, real_time=False))
     service = VoiceService(settings, bus, recognizer=counting)
+    if state is not None:
+        service.on_state(state, "")
     counting.calls.clear()
     counting.audio.clear()
     bus.start(wait_s=10)
@@ -118,7 +128,7 @@ def test_the_guess_made_at_the_pause_is_the_answer(broker, client, counting, aud
     # a microphone's hiss: the guess (the pause's 90 ms repeated) and the final utterance differ sample by sample
     hiss = np.random.default_rng(5).normal(0.0, 20.0, len(samples))
     samples = np.clip(samples + hiss, -32768, 32767).astype(np.int16)
-    guess, final = Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True)
+    guess, final = (u for u in Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True) if not u.early)
     assert not np.array_equal(guess.audio, final.audio)
     rec = run_service(broker, client, counting, write_wav(audio_dir / "one.wav", samples))
     assert [i.command for i in rec.of(Intent)] == [Command.take_point]
@@ -128,7 +138,7 @@ def test_the_guess_made_at_the_pause_is_the_answer(broker, client, counting, aud
 
 def test_a_guess_the_fast_path_cannot_decide_is_recognised_again_at_the_end(broker, client, counting, audio_dir):
     samples = np.concatenate([spoken("take point", audio_dir), silence(1.0)])
-    guess, final = Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True)
+    guess, final = (u for u in Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True) if not u.early)
     counting.whisper.LOOP_TOKENS, counting.whisper.LOOP_TOKENS_PER_S = 1, 0  # every spliced decoding a loop
     try:
         rec = run_service(broker, client, counting, write_wav(audio_dir / "undecided.wav", samples))
@@ -187,3 +197,35 @@ def test_the_voice_service_on_a_pipe_drives_the_fsm_and_stamps_the_time_spoken(s
     assert intent.command is Command.teaching_mode
     # the sample clock of the pipe: the end of the last voiced frame, next to the last loud sample written
     assert abs(intent.given_until - ended) < 0.25
+
+
+def checkpoints(samples) -> str:
+    """What the endpointer yields for the samples: p a pause, E an early end's chance, F an utterance's end."""
+    return "".join("F" if u.final else "E" if u.early else "p"
+                   for u in Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True))
+
+
+TEACHING = FsmState(mode=Mode.teaching, sub_state="teaching", allowed_commands=list(Command), since=0.0)
+
+
+def test_a_whole_command_ends_before_the_hangover(broker, client, counting, audio_dir):
+    """The gap is shorter than the 400 ms hangover: without the early end both would be one utterance, "help
+    take point", which is no command. The file is read faster than real time, so this
+    holds only because the early end waits for the pause's recognition instead of racing it."""
+    samples = np.concatenate([silence(0.5), words("help", audio_dir), silence(0.3), words("take point", audio_dir),
+                              silence(1.0)])
+    assert checkpoints(samples) == "pEpEF", "one utterance, silent long enough for an early end after 'help'"
+    rec = run_service(broker, client, counting, write_wav(audio_dir / "early.wav", samples), TEACHING)
+    assert [i.command for i in rec.of(Intent)] == [Command.help, Command.take_point]
+    assert len(counting.calls) == 2  # each recognised once, at its pause
+
+
+def test_a_command_another_phrase_goes_on_from_waits_for_the_hangover(broker, client, counting, audio_dir):
+    """"only x" is a whole command, but "only x and y" is another: after a gap in which "help" would have
+    ended, the user says the rest, and the command is the longer one."""
+    samples = np.concatenate([silence(0.5), words("only x", audio_dir), silence(0.36), words("and y", audio_dir),
+                              silence(1.0)])
+    assert checkpoints(samples) == "pEpEF", "one utterance, silent long enough for an early end after 'only x'"
+    state = FsmState(mode=Mode.teleoperation, sub_state="translating", allowed_commands=list(Command), since=0.0)
+    rec = run_service(broker, client, counting, write_wav(audio_dir / "longer.wav", samples), state)
+    assert [i.command for i in rec.of(Intent)] == [Command.axes_xy], [u.text for u in rec.of(Utterance)]

@@ -58,6 +58,11 @@ class VadConfig(BaseModel):
     speculate_ms: int = Field(90, ge=0, description=(
         "Silence after which the speech so far is already recognised, so that the answer is ready when the "
         "hangover has confirmed the end (speech going on discards it); 0: recognise only after the hangover."))
+    early_end_ms: int = Field(250, ge=0, description=(
+        "Silence after which an utterance ends before the hangover when the speech so far, as recognised at "
+        "its pause, is a whole command said exactly (its unit said) that no other command allowed now goes "
+        "on from ('only x' waits: 'only x and y' may follow; a program's name too); 0: always the hangover. "
+        "On the tuning clips a 250 ms hangover split none of 520 commands, 200 ms one."))
     min_speech_ms: int = Field(100, ge=0, description=(
         "Shorter bursts are noise. 200 dropped 'stop', 'no' and 'end' in noise (6 of 7 'stop's at 10 dB white)."))
     max_utterance_s: float = Field(6.0, gt=0, description="Commands are short: longer speech is chatter.")
@@ -76,6 +81,14 @@ class VadConfig(BaseModel):
         "10 dB babble 25 % → 44 % of commands right, but 10 dB white 73.5 % → 71.5 %, 5 dB steady noise "
         "72 % → 65 % and wrong commands 0.4 % → 0.9 %: there, for a cell where people talk only."))
     push_to_talk: bool = Field(False, description="Listen only while the GUI/keyboard holds the talk button.")
+
+    @model_validator(mode="after")
+    def _early_end_between_pause_and_hangover(self):
+        if self.early_end_ms and not 0 < self.speculate_ms < self.early_end_ms < self.hangover_ms:
+            raise ValueError(f"vad.early_end_ms ({self.early_end_ms}) needs the pause's recognition "
+                             f"(speculate_ms {self.speculate_ms}) before it and the hangover "
+                             f"({self.hangover_ms}) after it; 0 turns it off")
+        return self
 
 
 class EngineKind(StrEnum):

@@ -7,7 +7,7 @@ import itertools
 import logging
 import threading
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import CancelledError, Future, ThreadPoolExecutor
 
 from services.voice.audio import AudioError, open_source
 from services.voice.config import VoiceSettings
@@ -96,6 +96,9 @@ class VoiceService:
             for utterance in self.endpointer.utterances(frames, lambda: self.source.started_at, pauses=True):
                 if self.stopping.is_set():
                     return
+                if utterance.early:
+                    self._end_early(utterance)
+                    continue
                 if not utterance.final:
                     self._guess(utterance)
                     continue
@@ -115,6 +118,23 @@ class VoiceService:
         phrases = self.understander.expected_phrases(self.allowed)
         self.guess = (pause.spoken_to, phrases, self.recognising.submit(self.recognizer.transcribe, pause.audio,
                                                                         phrases, True))
+
+    def _end_early(self, silent) -> None:
+        """Before the hangover: the utterance ends here if the pause's recognition of this speech is a whole
+        command said exactly that no other phrase allowed now goes on from. That recognition is waited for
+        (it started at the pause; the audio meanwhile waits in the source's buffer, its times kept), so what
+        ends early depends on what was said, not on how busy the machine is."""
+        guess, phrases = self.guess, self.understander.expected_phrases(self.allowed)
+        if guess is None or guess[0] != silent.spoken_to or guess[1] != phrases:
+            return
+        try:
+            transcript = guess[2].result()
+        except CancelledError:
+            return
+        if transcript.decided and not transcript.no_speech \
+                and self.understander.whole_command(transcript.text, self.allowed):
+            self.endpointer.end_here()
+            self.handle(silent.audio, silent.ended_at, (silent.spoken_from, silent.spoken_to))
 
     def _transcript(self, audio, spoken: tuple[float, float] | None):
         """The guess made at the pause when no speech came after it, the same phrases apply and it decided;

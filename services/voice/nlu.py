@@ -106,6 +106,28 @@ class Understander:
         # radio a bit louder"), and stays as heard: no command
         return " ".join(words_to_numbers(_once(words), self.vocab.numbers))
 
+    def whole_command(self, text: str, allowed: set[Command] | None) -> bool:
+        """Whether `text` is a whole command as it stands: a yes/no while a question is open, or an allowed
+        command's phrase said exactly, its number and unit said, that no other allowed command's longer phrase
+        begins with, so nothing the user may still add would change it ('only x' is not: 'only x and y' may
+        follow; nor is a program's name; 'stop' is, 'stop robot' being the same command)."""
+        said = self.normalise(text)
+        if not said:
+            return False
+        if self.pending is not None:
+            return said in self.vocab.confirm.yes or said in self.vocab.confirm.no
+        try:
+            command, _slots = parse_phrase(said, self.vocab, names=False)
+        except ParseError:
+            return False
+        entry = self.vocab.commands[command] if allowed is not None and command in allowed else None
+        if entry is None or entry.takes_name:
+            return False  # a program's name may have more words to come
+        if entry.slot is not None and entry.slot.unit in self.vocab.units and not said.endswith(" " + entry.slot.unit):
+            return False  # "set speed 50": its unit may follow
+        longer = (p for c, e in self.vocab.commands.items() if c in allowed and c is not command for p in e.phrases)
+        return not any(p.startswith(said + " ") for p in longer)
+
     def understand(self, text: str, engine_confidence: float, allowed: set[Command] | None,
                    refuse=None) -> Understanding:
         """refuse(command) → why the command is not available now (None: it is), in the user's words."""

@@ -60,6 +60,7 @@ class Utterance:
     spoken_to: float = 0.0  # UNIX s: end of the last voiced frame
     too_long: bool = False  # ran past max_utterance_s (babble, chatter): not recognised, the user is told
     final: bool = True  # False: a pause, the speech so far; the utterance may still go on (see speculate_ms)
+    early: bool = False  # (not final) silent for early_end_ms: Endpointer.end_here() may end it now
 
 
 class Endpointer:
@@ -86,6 +87,7 @@ class Endpointer:
         self.peak = 0.0
         self.above_noise = None if cfg.start_above_noise_db is None else 10 ** (cfg.start_above_noise_db / 10)
         self.babble = self.babble_behind()  # this frame's: decided once, read again where an utterance ends
+        self._end_here = False
 
     def _voiced(self, frame: np.ndarray, in_speech: bool = False) -> bool:
         energy = float(np.mean(frame.astype(np.float32) ** 2)) + 1.0
@@ -114,6 +116,10 @@ class Endpointer:
             return False
         return speech if speech is not None else self.vad.is_speech(frame.tobytes(), self.rate)
 
+    def end_here(self) -> None:
+        """Called on an `early` utterance: it ends now (what follows starts another), not after the hangover."""
+        self._end_here = True
+
     def babble_behind(self) -> bool:
         """Whether the babble rules apply now: always with webrtcvad; with Silero (`babble_when_heard`) only
         while most of the last ~5 s was speech, people talking behind the user, so that in quiet or steady
@@ -129,9 +135,11 @@ class Endpointer:
         """started_at(): UNIX time of the stream's first sample (asked at the first frame); an utterance's
         times come from the sample count, so frames read late (while a command is being recognised) still
         get the time they were heard. pauses: also yield the speech so far (final=False) once it has been
-        silent for speculate_ms, so it can be recognised while the hangover decides whether it ended."""
+        silent for speculate_ms, so it can be recognised while the hangover decides whether it ended, and
+        (early=True) once silent for early_end_ms, where end_here() ends it."""
         cfg = self.cfg
         pause_frames = max(1, cfg.speculate_ms // cfg.frame_ms) if pauses and cfg.speculate_ms else 0
+        early_frames = -(-cfg.early_end_ms // cfg.frame_ms) if pause_frames and cfg.early_end_ms else 0
         preroll: deque[np.ndarray] = deque(maxlen=max(1, cfg.preroll_ms // cfg.frame_ms))
         start_frames = max(1, cfg.start_ms // cfg.frame_ms)
         end_frames = max(1, cfg.hangover_ms // cfg.frame_ms)
@@ -186,6 +194,14 @@ class Endpointer:
                 tail = np.resize(np.concatenate(speech[-pause_frames:]), (end_frames - pause_frames) * len(frame))
                 yield Utterance(np.concatenate(speech + [tail]), time.perf_counter(), voiced_total * cfg.frame_ms,
                                 spoken_from, spoken_to, final=False)
+            elif early_frames and silent_run == early_frames and silent_run < end_frames and not babble_end \
+                    and voiced_total * cfg.frame_ms >= cfg.min_speech_ms:
+                self._end_here = False
+                yield Utterance(np.concatenate(speech), time.perf_counter(), voiced_total * cfg.frame_ms,
+                                spoken_from, spoken_to, final=False, early=True)
+                if self._end_here:  # the pause's recognition was a whole command: it was taken
+                    speech, voiced_run = None, 0
+                    continue
             if silent_run >= end_frames or babble_end:
                 speech_ms = voiced_total * cfg.frame_ms
                 if speech_ms >= cfg.min_speech_ms:
