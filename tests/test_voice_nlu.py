@@ -108,7 +108,13 @@ def test_a_program_is_loaded_only_by_a_name_that_is_saved(nlu):
     assert (u.outcome, u.command, u.slots) == (Outcome.intent, C.load, {"name": "glue bead"})
     u = nlu.understand("load program pallet", 0.9, PLAYBACK)
     assert u.outcome is Outcome.rejected and "no program called 'pallet'" in u.reason and "'weld seam'" in u.reason
-    assert nlu.understand("load", 0.9, PLAYBACK).outcome is Outcome.intent, "the latest program, no name"
+    # no name: the newest program, in place of what is loaded and its settings; asked back ("play" was heard as
+    # "load" once)
+    u = nlu.understand("load", 0.9, PLAYBACK)
+    assert u.outcome is Outcome.confirm and "newest program" in u.reason
+    assert (nlu.understand("yes", 0.9, PLAYBACK).outcome, nlu.pending) == (Outcome.intent, None)
+    nlu.understand("Load.", 0.9, PLAYBACK)
+    assert nlu.understand("no", 0.9, PLAYBACK).outcome is Outcome.cancelled
     nlu.programs = None
     u = nlu.understand("load glue bead", 0.9, PLAYBACK)
     assert u.outcome is Outcome.rejected and "not known yet" in u.reason

@@ -1,8 +1,8 @@
 """From a transcript to an intent: normalise, match the commands of the current FSM state, fill slots,
 ask yes/no before destructive commands. Anything unclear is rejected (the user is asked to repeat),
 never guessed: a command covers the whole utterance (other words make it chatter), a misheard phrase must
-have the phrase's words, a program name must be one that is saved, and a command that moves the robot or
-changes the mode is obeyed only as an exact phrase (nearly heard, it is asked back)."""
+have the phrase's words, a program name must be one that is saved (no name: asked back), and a command that
+moves the robot or changes the mode is obeyed only as an exact phrase (nearly heard, it is asked back)."""
 
 from __future__ import annotations
 
@@ -202,6 +202,13 @@ class Understander:
             return Understanding(Outcome.rejected, command, slots, confidence,
                                  "the saved programs are not known yet (is the playback service running?)", said)
         result = Understanding(Outcome.intent, command, slots, confidence, normalised=said)
+        if self.vocab.commands[command].takes_name and not name:
+            # no name: the newest program replaces the one loaded and the settings said for it; and a short
+            # word is easily misheard (a dialog session heard "play" as "load")
+            self.pending = (result, time.monotonic())
+            return Understanding(Outcome.confirm, command, slots, confidence,
+                                 f"'{spoken}' without a name loads the newest program: say 'yes' to load it, "
+                                 "'no' to keep what is loaded", said)
         if command in self.vocab.destructive:
             self.pending = (result, time.monotonic())
             return Understanding(Outcome.confirm, command, slots, confidence,
