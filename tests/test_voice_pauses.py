@@ -229,3 +229,13 @@ def test_a_command_another_phrase_goes_on_from_waits_for_the_hangover(broker, cl
     state = FsmState(mode=Mode.teleoperation, sub_state="translating", allowed_commands=list(Command), since=0.0)
     rec = run_service(broker, client, counting, write_wav(audio_dir / "longer.wav", samples), state)
     assert [i.command for i in rec.of(Intent)] == [Command.axes_xy], [u.text for u in rec.of(Utterance)]
+
+
+def test_no_utterance_ends_early_while_people_may_talk_behind_the_user(audio_dir):
+    """With webrtcvad the babble rules always apply (it cannot tell the user from people behind them), and
+    a pause in their talk must not end a fragment of it that sounds like a command: the hangover decides."""
+    samples = np.concatenate([silence(0.5), words("help", audio_dir), silence(0.3), words("take point", audio_dir),
+                              silence(1.0)])
+    assert "E" in checkpoints(samples)
+    heard = list(Endpointer(VadConfig(detector="webrtc")).utterances(frames_of(samples), pauses=True))
+    assert any(u.final for u in heard) and not any(u.early for u in heard)

@@ -61,8 +61,9 @@ class VadConfig(BaseModel):
     early_end_ms: int = Field(250, ge=0, description=(
         "Silence after which an utterance ends before the hangover when the speech so far, as recognised at "
         "its pause, is a whole command said exactly (its unit said) that no other command allowed now goes "
-        "on from ('only x' waits: 'only x and y' may follow; a program's name too); 0: always the hangover. "
-        "On the tuning clips a 250 ms hangover split none of 520 commands, 200 ms one."))
+        "on from ('only x' waits: 'only x and y' may follow; a program's name too); never while the babble "
+        "rules apply (people talking behind the user: always with webrtcvad); 0: always the hangover. On the "
+        "tuning clips a 250 ms hangover split none of 520 commands, 200 ms one."))
     min_speech_ms: int = Field(100, ge=0, description=(
         "Shorter bursts are noise. 200 dropped 'stop', 'no' and 'end' in noise (6 of 7 'stop's at 10 dB white)."))
     max_utterance_s: float = Field(6.0, gt=0, description="Commands are short: longer speech is chatter.")

@@ -194,8 +194,10 @@ class Endpointer:
                 tail = np.resize(np.concatenate(speech[-pause_frames:]), (end_frames - pause_frames) * len(frame))
                 yield Utterance(np.concatenate(speech + [tail]), time.perf_counter(), voiced_total * cfg.frame_ms,
                                 spoken_from, spoken_to, final=False)
-            elif early_frames and silent_run == early_frames and silent_run < end_frames and not babble_end \
+            elif early_frames and silent_run == early_frames and silent_run < end_frames and not self.babble \
                     and voiced_total * cfg.frame_ms >= cfg.min_speech_ms:
+                # not while people talk behind the user: their pauses cut a fragment of theirs that sounds like
+                # a command (a dialog session in babble heard "go home" twice and went home)
                 self._end_here = False
                 yield Utterance(np.concatenate(speech), time.perf_counter(), voiced_total * cfg.frame_ms,
                                 spoken_from, spoken_to, final=False, early=True)
