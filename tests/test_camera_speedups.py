@@ -137,7 +137,7 @@ def test_the_source_reads_the_same_depth_as_the_sdk_would_give(recording):
 
 
 def test_what_the_camera_loop_opened_with_is_never_walked_by_a_collection_during_frames(recording):
-    """A full collection walks every object the collector tracks (a 60-75 ms stall once the models are
+    """A full collection walks every object the collector tracks (a 55-82 ms stall once the models are
     loaded): the loop freezes what exists once the source is open, so the frames' collections skip it."""
     opened, seen, done = [], [], threading.Event()
 

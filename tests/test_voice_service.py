@@ -113,7 +113,6 @@ def test_whisper_encodes_the_utterance_and_a_little_silence_not_a_whole_window(a
     assert (understood.outcome, understood.command) == (Outcome.confirm, Command.delete), transcript
 
 
-
 def test_what_the_spliced_window_would_not_take_is_decided_on_the_whole_window(audio_dir, whisper):
     # a loop is a transcript longer than the audio can hold: with no room at all, every one is a loop
     audio = spoken("take point", audio_dir, voice=("espeak", "en-us", 150))

@@ -231,11 +231,11 @@ class RobotBridge:
         if self.estop.is_set() and not isinstance(action, ResetStop):
             self._result(cmd, RobotOutcome.refused, f"{self.estop_reason}; send reset_stop first")
             return
-        state = self.last_state or self.backend.state()
         if isinstance(action, ServoTo):
             # a servo target is judged against the TCP now: the last published state is up to a state period
             # old (longer on a busy machine), and a stream runs ahead of it by its speed times that age
-            state = self.last_state = self.backend.state()
+            self.last_state = self.backend.state()
+        state = self.last_state or self.backend.state()
         if state.safety != SafetyState.normal and not isinstance(action, (ResetStop, StopMotion)):
             self._result(cmd, RobotOutcome.refused, f"the robot is in {state.safety.value}; send reset_stop first")
             return

@@ -7,7 +7,7 @@ import itertools
 import logging
 import threading
 import time
-from concurrent.futures import CancelledError, Future, ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 
 from services.voice.audio import AudioError, open_source
 from services.voice.config import VoiceSettings
@@ -124,29 +124,30 @@ class VoiceService:
         command said exactly that no other phrase allowed now goes on from. That recognition is waited for
         (it started at the pause; the audio meanwhile waits in the source's buffer, its times kept), so what
         ends early depends on what was said, not on how busy the machine is."""
-        guess, phrases = self.guess, self.understander.expected_phrases(self.allowed)
-        if guess is None or guess[0] != silent.spoken_to or guess[1] != phrases:
-            return
-        try:
-            transcript = guess[2].result()
-        except CancelledError:
-            return
-        if transcript.decided and not transcript.no_speech \
+        transcript = self._decided_guess(silent.spoken_to)
+        if transcript is not None and not transcript.no_speech \
                 and self.understander.whole_command(transcript.text, self.allowed):
             self.endpointer.end_here()
             self.handle(silent.audio, silent.ended_at, (silent.spoken_from, silent.spoken_to))
 
+    def _decided_guess(self, spoken_to: float):
+        """The pause's recognition (waited for) of the speech that ended at spoken_to, if no speech came after
+        that pause, the same phrases still apply and it decided; else None."""
+        guess = self.guess
+        if guess is None or guess[0] != spoken_to or guess[1] != self.understander.expected_phrases(self.allowed):
+            return None
+        transcript = guess[2].result()
+        return transcript if transcript.decided else None
+
     def _transcript(self, audio, spoken: tuple[float, float] | None):
-        """The guess made at the pause when no speech came after it, the same phrases apply and it decided;
-        else now."""
-        phrases = self.understander.expected_phrases(self.allowed)
+        """The guess made at the pause when it applies (see _decided_guess); else now."""
+        transcript = self._decided_guess(spoken[1]) if spoken is not None else None
         guess, self.guess = self.guess, None
-        if guess is not None and spoken is not None and guess[0] == spoken[1] and guess[1] == phrases:
-            transcript = guess[2].result()
-            if transcript.decided:
-                return transcript
-        elif guess is not None:
-            guess[2].cancel()
+        if transcript is not None:
+            return transcript
+        if guess is not None:
+            guess[2].cancel()  # stale and not started yet: not recognised for nothing
+        phrases = self.understander.expected_phrases(self.allowed)
         return self.recognising.submit(self.recognizer.transcribe, audio, phrases).result()
 
     def handle(self, audio, ended_at: float, spoken: tuple[float, float] | None = None) -> Utterance | None:

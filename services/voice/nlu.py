@@ -120,8 +120,10 @@ class Understander:
             command, _slots = parse_phrase(said, self.vocab, names=False)
         except ParseError:
             return False
-        entry = self.vocab.commands[command] if allowed is not None and command in allowed else None
-        if entry is None or entry.takes_name:
+        if allowed is None or command not in allowed:
+            return False
+        entry = self.vocab.commands[command]
+        if entry.takes_name:
             return False  # a program's name may have more words to come
         if entry.slot is not None and entry.slot.unit in self.vocab.units and not said.endswith(" " + entry.slot.unit):
             return False  # "set speed 50": its unit may follow
