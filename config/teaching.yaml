@@ -11,3 +11,4 @@ spline:
   smoothing_frames: 9
   tolerance_mm: 0.5   # Ramer-Douglas-Peucker
   min_frames: 5
+  max_unseen_mm: 10.0   # refused: the fingertip moved this far across frames the camera missed

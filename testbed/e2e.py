@@ -375,8 +375,10 @@ class SimulatedCell(ProcessCell):
         from testbed.harness import ServiceProcess
 
         path = recording(task, self.recordings)
+        # every frame, as fast as the service goes: in real time a busy machine drops frames (a CI run kept 80
+        # of a contour's 180), and what is taught would depend on the load, not on the recording
         proc = ServiceProcess("vision", self.broker.files, env={
-            "NOCODE_SOURCE__PATH": str(path), "NOCODE_SOURCE__REAL_TIME": "true", "NOCODE_SOURCE__LOOP": "false",
+            "NOCODE_SOURCE__PATH": str(path), "NOCODE_SOURCE__REAL_TIME": "false", "NOCODE_SOURCE__LOOP": "false",
             "NOCODE_CALIBRATION__PROFILES_DIR": str(self.root / "profiles"), "NOCODE_PREVIEW__RATE_HZ": "0",
             **self.vision_env}).start()
         proc.wait_online(timeout_s=60)

@@ -55,7 +55,10 @@ def launch_chromium(playwright):
 
 
 def open_page(browser, url: str, width: int = 1280, height: int = 800):
-    page = browser.new_page(viewport={"width": width, "height": height})
+    """A new tab on the operator's page; browser: a Playwright Browser (a fresh context: its own cache and
+    login) or a BrowserContext (NiceGUI's scripts from the context's cache: seconds less on a busy machine)."""
+    page = browser.new_page()
+    page.set_viewport_size({"width": width, "height": height})
     page.goto(url)
     page.get_by_test_id("fsm-state").wait_for()
     return page

@@ -61,6 +61,14 @@ def browser(cell):
         browser.close()
 
 
+@pytest.fixture(scope="module")
+def tabs(browser):
+    """The tabs of one browser: each test's page is a new tab, the page's scripts come from its cache."""
+    context = browser.new_context()
+    yield context
+    context.close()
+
+
 @pytest.fixture
 def bus(cell):
     rec = Recorder(Bus(bus_settings(cell.broker.files), "cell1", "cli", persistent=False))
@@ -75,8 +83,8 @@ def bus(cell):
 
 
 @pytest.fixture
-def page(browser, cell):
-    page = open_page(browser, cell.url)
+def page(tabs, cell):
+    page = open_page(tabs, cell.url)
     yield page
     page.close()
 

@@ -80,7 +80,7 @@ def test_hand_eye_in_the_simulated_cell_meets_the_target(broker, client, tmp_pat
         handeye.wait_online()
         rec = client().watch(topics.HANDEYE_RESULT, "handeye").watch(topics.ROBOT_STATE, "robot_bridge").start()
         rec.wait_for(RobotState, lambda s: s.connected and s.program_running, timeout_s=20)
-        rec.bus.publish(topics.HANDEYE_START, HandEyeStart(views=12)).wait(5)
+        rec.bus.publish(topics.HANDEYE_START, HandEyeStart(views=8)).wait(5)
         result = rec.wait_for(HandEyeResult, lambda r: r.ok or r.reason, timeout_s=240)
     finally:
         for p in reversed(procs):

@@ -155,6 +155,26 @@ def test_a_spline_is_cut_at_the_times_begin_and_end_were_said_not_when_they_arri
     assert np.allclose(raw, path, atol=1e-9)
 
 
+def test_a_spline_the_camera_missed_part_of_is_refused_and_a_pause_it_missed_is_not(teaching):
+    """Frames dropped while the fingertip moved on (a busy computer): the robot would cut straight across
+    what nobody saw. Frames dropped while it held still lose nothing."""
+    teaching.say("teaching mode")
+    teaching.say("begin spline")
+    teaching.frames([[0.001 * i, -0.1, 0.012] for i in range(20)])
+    teaching.frame += 15  # 15 frames missed, the fingertip 20 mm on
+    teaching.frames([[0.039 + 0.001 * i, -0.1, 0.012] for i in range(20)])
+    teaching.say("end spline")
+    refused = teaching.progress(lambda p: p.command == "end" and not p.ok)
+    assert "missed 15 frames while the fingertip moved 20 mm" in refused.feedback and refused.objects == []
+    teaching.say("begin spline")
+    teaching.frames([[0.001 * i, -0.1, 0.012] for i in range(20)])
+    teaching.frame += 15
+    teaching.frames([[0.019 + 0.001 * i, -0.1, 0.012] for i in range(20)])
+    teaching.say("end spline")
+    kept = teaching.progress(lambda p: p.command == "end" and p.ok)
+    assert kept.objects[0].raw_points == 40
+
+
 def test_tracking_lost_after_end_was_said_keeps_the_spline(teaching):
     teaching.say("teaching mode")
     teaching.say("begin spline")

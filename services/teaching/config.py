@@ -19,6 +19,10 @@ class SplineProcessing(BaseModel):
     smoothing_frames: int = Field(9, ge=3, le=61, description="Savitzky-Golay window (odd).")
     tolerance_mm: float = Field(0.5, ge=0.05, le=20, description="Ramer-Douglas-Peucker tolerance.")
     min_frames: int = Field(5, ge=2)
+    max_unseen_mm: float = Field(10.0, gt=0, le=500, description=(
+        "A spline in which the fingertip moved this far between two frames with frames missed between them "
+        "(the camera or a busy computer dropped them) is refused: the robot would cut straight across a part "
+        "of the path nobody saw."))
 
 
 class TeachingSettings(ServiceSettings):

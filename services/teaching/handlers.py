@@ -259,6 +259,13 @@ class TeachingService(ModeService):
             self._publish(Command.end, False, f"spline not kept: only {len(frames)} frames recorded")
             return
         raw = np.array([p.p_target for p in frames])
+        unseen_m, missed = spline.largest_unseen_move(raw, [p.frame_number for p in frames])
+        if unseen_m * 1000 > cfg.max_unseen_mm:
+            missed_text = f"{missed} frames" if missed > 0 else "frames (the camera restarted)"
+            self._publish(Command.end, False, f"spline not kept: the camera missed {missed_text} while the "
+                          f"fingertip moved {unseen_m * 1000:.0f} mm (is the computer overloaded?); say 'begin' "
+                          "to record again")
+            return
         waypoints = spline.process(raw, cfg)
         rvecs = [p.rvec_target for p in frames if p.rvec_target is not None]
         obj = TaughtSpline(raw=[tuple(map(float, p)) for p in raw], waypoints=[tuple(map(float, p)) for p in waypoints],

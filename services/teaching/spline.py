@@ -37,6 +37,19 @@ def smooth(points: np.ndarray, window: int) -> np.ndarray:
     return out
 
 
+def largest_unseen_move(raw: np.ndarray, frame_numbers: np.ndarray) -> tuple[float, int]:
+    """The farthest (m) the fingertip moved between two frames with frames missed between them, and how
+    many were missed there; (0, 0) without a gap. A frame number that does not go up (the camera restarted)
+    is a gap of unknown length (-1 missed)."""
+    steps = np.diff(np.asarray(frame_numbers, np.int64))
+    gaps = np.flatnonzero(steps != 1)
+    if not len(gaps):
+        return 0.0, 0
+    moves = np.linalg.norm(np.diff(np.asarray(raw, float), axis=0), axis=1)
+    k = gaps[np.argmax(moves[gaps])]
+    return float(moves[k]), int(steps[k] - 1) if steps[k] > 1 else -1
+
+
 def process(raw: np.ndarray, cfg: SplineProcessing) -> np.ndarray:
     points = reject_outliers(np.asarray(raw, float), cfg.outlier_mm / 1000)
     points = smooth(points, cfg.smoothing_frames)
