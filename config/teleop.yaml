@@ -20,6 +20,7 @@ joint:
 limits:
   max_speed_mps: 0.15
   max_angular_speed_rads: 0.6
+  max_lead_m: 0.015       # the servo target never more than this ahead of the TCP (the bridge refuses 20 mm)
 filter:                  # One Euro filter, and one-frame jumps of the palm (mis-detections)
   min_cutoff_hz: 1.0
   beta: 20.0

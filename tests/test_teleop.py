@@ -150,3 +150,28 @@ def test_joint_mode_turns_one_joint_alone(cell, recordings):
     q = np.array([st.q for t, st in s.states if t0 <= t <= t1 + 0.3])
     assert np.ptp(q[:, 5]) > 0.02, "the hand to the side turns wrist 3"
     assert np.ptp(q[:, :5], axis=0).max() < 1e-6, "and nothing else"
+
+
+def test_a_robot_slowed_down_is_waited_for_not_sent_a_target_that_ends_the_stream(cell, recordings):
+    """The speed slider at 2 %: the robot closes on each servo target 50 times slower, and the hand runs more
+    than 20 mm ahead of it (the bridge's jump limit), as it does of a simulator starved on a busy machine. The
+    target stays within limits.max_lead_m of the TCP: the robot is waited for, and goes on following the hand
+    until it is withdrawn."""
+    from shared.bus import Bus
+    from shared.robot_client import RobotClient
+
+    bus = Bus(cell.bus_settings, "cell1", "cli", persistent=False)
+    robot = RobotClient(bus)
+    bus.start(wait_s=10)
+    try:
+        assert robot.send({"kind": "speed_fraction", "fraction": 0.02}).result(10).outcome.value == "done"
+        recording, truth = square(recordings)
+        s = cell.session(recording, truth, [("lock here", 20, "lock")])
+    finally:
+        robot.send({"kind": "speed_fraction", "fraction": 1.0}).result(10)
+        bus.close(publish_offline=False)
+    assert not any("ended the stream" in st.detail for st in s.status), [st.detail for st in s.status][-3:]
+    path = frames_labelled(truth, "square")
+    moved = between(s, path[0], path[-1], after_s=0.3)[:, :3]
+    assert np.ptp(moved, axis=0).max() > 0.008, "it followed, slowly"
+    assert "say 'lock hand' again" in s.status[-1].detail and s.status[-1].locked is False

@@ -191,6 +191,12 @@ class UrRtdeSession:
             if time.monotonic() > deadline:
                 raise BackendRefused("the control program did not start again")
             time.sleep(0.01)
+        # the dashboard answers before the state stream shows it: a move right after the reset was refused as
+        # still protectively stopped (a suite run on a busy machine)
+        while self.receive.isProtectiveStopped():
+            if time.monotonic() > deadline:
+                raise BackendRefused("the robot's state still reports a protective stop after the reset")
+            time.sleep(0.008)
         return "protective stop released" if was_stopped else "no protective stop to release"
 
 

@@ -68,6 +68,10 @@ class Limits(BaseModel):
     model_config = ConfigDict(extra="forbid")
     max_speed_mps: float = Field(0.15, gt=0, le=0.5)
     max_angular_speed_rads: float = Field(0.6, gt=0, le=2.0)
+    max_lead_m: float = Field(0.015, gt=0, le=0.1, description=(
+        "The position servoed to is never farther than this from the TCP the robot last reported: a robot "
+        "that falls behind (the speed slider, a reduced mode, a busy simulator) is waited for, not sent a "
+        "target the bridge refuses as a jump (its max_servo_step_m)."))
 
 
 class HandFilter(BaseModel):

@@ -164,6 +164,10 @@ class Ramp:
         self.p_from = self.p_to = self.p_now.copy()
         self.q_from = self.q_to = self.q_now.copy()
 
+    def lead_at_most(self, p_robot: np.ndarray, max_lead: float) -> None:
+        """The position commanded now no farther than max_lead (m) from where the robot is (p_robot)."""
+        self.p_now = p_robot + clip_norm(self.p_now - p_robot, max_lead)
+
     def at(self, now: float, dt: float, max_speed: float, max_angular: float) -> np.ndarray:
         s = float(np.clip((now - self.t0) / self.duration, 0.0, 1.0))
         p_goal = (1 - s) * self.p_from + s * self.p_to

@@ -267,6 +267,9 @@ class TeleopService(ModeService):
                 self._send(Jog(twist=tuple(twist), acceleration_mps2=self.settings.rate.jog_acceleration_mps2))
         else:
             self.ramp.at(now, period, limits.max_speed_mps, limits.max_angular_speed_rads)
+            state = self.robot.state
+            if state is not None and state.connected and state.tcp_pose:
+                self.ramp.lead_at_most(np.asarray(state.tcp_pose[:3]), limits.max_lead_m)
             self._send(ServoTo(pose=self.ramp.pose6(), period_s=period, lookahead_s=self.settings.servo_lookahead_s,
                                gain=self.settings.servo_gain))
 
