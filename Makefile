@@ -40,8 +40,9 @@ lint: setup
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/lint-imports
 
+## Two workers: the heavy files on one, one after another (tests/conftest.py HEAVY), the rest beside them.
 test: setup lint
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2 --dist loadgroup
 
 bench: setup
 	$(PY) -m testbed.bench

@@ -99,3 +99,17 @@ def client(broker):
     yield make
     for bus in made:
         bus.close(publish_offline=False)
+
+
+# Files whose tests run a camera pipeline, a speech model or a whole cell: each takes most of a core or
+# more. Under pytest-xdist (make test: -n 2 --dist loadgroup) they run one after another on one worker,
+# while the other worker runs the light tests beside them; never two heavy ones at once on two cores.
+HEAVY = {"test_gui", "test_teleop", "test_e2e", "test_handeye", "test_vision_pipeline", "test_vision_service",
+         "test_vision_teleop", "test_vision_recording", "test_camera_speedups", "test_voice_service",
+         "test_voice_german", "test_voice_pauses", "test_published_messages"}
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if item.path.stem in HEAVY:
+            item.add_marker(pytest.mark.xdist_group("heavy"))
