@@ -68,7 +68,8 @@ class Session:
     fsm: list[FsmState] = field(default_factory=list)
     status: list[TeleopStatus] = field(default_factory=list)
     commands: list[tuple[float, RobotCommand]] = field(default_factory=list)  # (UNIX receive time, command)
-    said: list[tuple[int, str, IntentResult]] = field(default_factory=list)  # (frame, phrase, answer)
+    said: list[tuple[int, str, IntentResult, float]] = field(default_factory=list)  # (frame, phrase, answer,
+    # monotonic time the answer came)
     locked_at: float | None = None  # monotonic receive time of the first status that says locked
 
     def frame_before(self, t: float) -> int:
@@ -78,6 +79,10 @@ class Session:
     def frame_times(self) -> dict[int, float]:
         """frame number → when its palm message was received (monotonic), to place robot states on frames."""
         return {h.frame_number: t for t, h in self.hands}
+
+    def answered_at(self, phrase: str) -> float:
+        """When (monotonic) the first answer to `phrase` came."""
+        return next(t for _, p, _, t in self.said if p == phrase)
 
     def tcp(self) -> tuple[np.ndarray, np.ndarray]:
         t = np.array([s[0] for s in self.states])
@@ -174,7 +179,7 @@ class TeleopCell(ProcessCell):
 
     def _say(self, keyboard: IntentClient, out: Session, frame: int, phrase: str) -> None:
         result = keyboard.say(phrase)
-        out.said.append((frame, phrase, result))
+        out.said.append((frame, phrase, result, time.monotonic()))
         ok = result.outcome is not Outcome.rejected
         self.echo(f"  > {phrase:<20} {'✓' if ok else '✗ ' + result.reason}")
 

@@ -49,14 +49,17 @@ def between(session, first_frame: int, last_frame: int, after_s: float = 0.0) ->
 
 
 def said_at(session, phrase: str) -> int:
-    return next(frame for frame, p, _ in session.said if p == phrase)
+    return next(frame for frame, p, *_ in session.said if p == phrase)
 
 
 def test_the_hand_moves_the_robot_along_the_mapped_path_and_losing_it_stops_all(cell, recordings):
     recording, truth = square(recordings)
     s = cell.session(recording, truth, [("lock here", 20, "lock")])
     lock = said_at(s, "lock")
-    before = between(s, 1, lock)
+    # from the mode's answer to the lock's, whichever frames the camera delivered: in one CI run the palm
+    # messages of frames 1..26 arrived within two robot states (40 ms) of each other
+    t, tcp = s.tcp()
+    before = tcp[(t >= s.answered_at("teleoperation mode")) & (t <= s.answered_at("lock"))]
     assert len(before) > 10 and np.ptp(before[:, :3], axis=0).max() < 1e-4, "nothing moves before 'lock'"
     path = frames_labelled(truth, "square")
     expected = expected_tcp(s, truth, R, TeleopSettings().position.gain, lock, [lock, *path])

@@ -41,7 +41,7 @@ def _window(s: Session, first: int, last: int, after_s: float = 0.0):
 
 def measure(s: Session, truth: dict) -> dict[str, float]:
     out = {}
-    said = next(f for f, p, _ in s.said if p == "lock")
+    said = next(f for f, p, *_ in s.said if p == "lock")
     circle = _frames(truth, "circle")
     gain = TeleopSettings().position.gain
     expected = expected_tcp(s, truth, TeleopSettings().mapping.R_base_teleopcam, gain, said, [said, *circle])
