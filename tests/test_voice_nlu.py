@@ -196,9 +196,23 @@ def test_a_refusal_says_what_to_say_in_the_users_words(nlu):
 def test_a_phrase_heard_twice_is_one_command_and_other_sequences_are_not_folded(nlu):
     assert nlu.normalise("Release hand, release hand,") == "release hand"
     assert nlu.normalise("take take point") == "take point"
-    assert nlu.normalise("take point take") == "take point take"
+    assert nlu.normalise("take point take it easy") == "take point take it easy"
     u = nlu.understand("x and y, and y", 0.9, {C.axes_xy, C.help})
     assert u.outcome is Outcome.rejected
+
+
+def test_a_loop_the_end_of_the_audio_cut_short_is_the_phrase_once(nlu):
+    """A clean dialog session heard 'set blend five millimeters' as 'set blend 5 mm, set blend,' and 'set blend
+    5 mm, set blend 5 mm, set': the phrase, its last repetition cut off where the audio ended."""
+    for heard in ("set blend 5 mm, set blend,", "set blend 5 mm, set blend 5 mm, set", "take point, take"):
+        u = nlu.understand(heard, 0.9, PLAYBACK | TEACHING)
+        assert u.outcome is Outcome.intent and u.command in (C.set_blend, C.take_point), heard
+    assert nlu.understand("set blend 5 mm, set blend,", 0.9, PLAYBACK).slots == {"value": 5.0, "unit": "mm"}
+    for heard in ("set blend 5 mm, set blend 5 mm, set blend 5 mm, set",  # four times: a loop
+                  "only y and z, only x",  # not the same phrase again (a babble session, said: "y and z")
+                  "x and y, and y"):
+        u = nlu.understand(heard, 0.9, PLAYBACK | {C.axes_xy, C.axes_yz, C.only_x})
+        assert u.outcome is Outcome.rejected, heard
 
 
 def test_a_decoding_loop_is_no_command(nlu):

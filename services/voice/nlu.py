@@ -224,12 +224,14 @@ class Understander:
 
 def _once(words: list[str]) -> list[str]:
     """A word said up to MAX_REPEATS times in a row once, and the words once when they are one phrase said
-    up to MAX_REPEATS times; else as they are."""
+    up to MAX_REPEATS times, the last time perhaps cut short ("set blend 5 mm, set blend": Whisper's loop
+    stopped by the end of the audio); else as they are."""
     runs = [list(run) for _, run in itertools.groupby(words)]
     words = [w for run in runs for w in (run[:1] if len(run) <= MAX_REPEATS else run)]
-    for n in range(1, len(words) // 2 + 1):
-        if len(words) % n == 0 and words == words[:n] * (len(words) // n):
-            return words[:n] if len(words) // n <= MAX_REPEATS else words
+    for n in range(1, len(words)):  # the shortest phrase first
+        copies, cut = divmod(len(words), n)
+        if words == (words[:n] * (copies + 1))[:len(words)]:
+            return words[:n] if copies + (cut > 0) <= MAX_REPEATS else words
     return words
 
 
