@@ -30,6 +30,7 @@ x-vision: &vision
       EXTRAS: vision
       APT_PACKAGES: libusb-1.0-0 libgl1 libglib2.0-0
   image: nocode-hrc/vision:latest
+  cap_add: [SYS_NICE]  # the cameras' frames before other work (nice in config/vision.yaml)
   volumes:
     - ./build/recordings:/app/build/recordings:ro
     - ./build/profiles:/app/build/profiles

@@ -1,4 +1,8 @@
 # The teaching camera (services/vision). Fields: services/vision/config.py
+# Runs before other work on the computer: with two other processes using both cores, a frame took 33-35 ms
+# (p95) at nice 0 and 4-10 % of the frames of a pointing recording were longer than a camera period; at -10
+# 21 ms and none. Below 0 needs CAP_SYS_NICE (docker-compose.yml gives it).
+nice: -10
 source:
   kind: recording            # live: a RealSense chosen by serial; recording: a .db3/.bag file
   serial: ""                 # live: the D415 above the table ('' = the first camera found)

@@ -1,4 +1,6 @@
 # The teleoperation camera (services/vision_teleop), a D435 facing the user. Fields: services/vision_teleop/config.py
+# Runs before other work on the computer, as the teaching camera does (config/vision.yaml says why).
+nice: -10
 source:
   kind: recording
   serial: ""

@@ -74,6 +74,10 @@ class ServiceSettings(BaseSettings):
     bus: BusSettings = Field(default_factory=BusSettings)
     heartbeat_s: float = Field(5.0, gt=0, le=300)
     log_level: str = "INFO"
+    nice: int | None = Field(None, ge=-20, le=19, description=(
+        "The process's scheduling priority (Unix nice: lower runs first); unset: the one it was started with. "
+        "Below that needs CAP_SYS_NICE (docker compose: cap_add SYS_NICE); without it the service runs at "
+        "the priority it has and logs why."))
 
     @field_validator("cell")
     @classmethod

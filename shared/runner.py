@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Protocol
 
 from shared import topics
@@ -31,11 +33,31 @@ def configure_logging(level: str) -> None:
                         format="%(asctime)s %(levelname)-7s %(name)s: %(message)s")
 
 
+def set_nice(nice: int) -> str | None:
+    """Every thread of this process, and those it starts later, at scheduling priority `nice`; None when done,
+    else why not (the threads keep theirs). Linux keeps the priority per thread, and libraries start threads
+    on import (numpy's BLAS), so each is set."""
+    tasks = Path("/proc/self/task")
+    threads = [int(t.name) for t in tasks.iterdir()] if tasks.is_dir() else [0]
+    for thread in threads:
+        try:
+            os.setpriority(os.PRIO_PROCESS, thread, nice)
+        except ProcessLookupError:  # it ended meanwhile
+            continue
+        except PermissionError:
+            return (f"cannot set the scheduling priority to nice {nice} (needs CAP_SYS_NICE: docker compose "
+                    "cap_add SYS_NICE, or run as root); the service runs at nice "
+                    f"{os.getpriority(os.PRIO_PROCESS, 0)}, and may fall behind on a busy computer")
+    return None
+
+
 def run_service(settings_cls: type[ServiceSettings], build: Callable[[ServiceSettings, Bus], Service]) -> int:
     """Entry point body of every service's __main__: returns the process exit code."""
     try:
         settings = load_settings(settings_cls)
         configure_logging(settings.log_level)
+        if settings.nice is not None and (why := set_nice(settings.nice)):
+            log.warning("%s: %s", settings_cls.service, why)
         bus = Bus(settings.bus, settings.cell, settings_cls.service)
         service = build(settings, bus)
     except (ConfigError, BusError) as exc:

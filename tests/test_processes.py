@@ -37,6 +37,17 @@ def test_killed_service_is_reported_offline_by_its_last_will(broker, client):
     assert rec.wait_for(ServiceStatus, lambda s: s.availability == "offline", timeout_s=40).detail == "connection lost"
 
 
+def test_a_service_runs_every_thread_at_its_configured_priority(broker):
+    """`nice` (the cameras' config sets -10): the threads libraries start on import as well as the service's."""
+    fsm = ServiceProcess("fsm", broker.files, env={"NOCODE_NICE": "7"}).start()
+    try:
+        fsm.wait_online()
+        threads = [int(t) for t in os.listdir(f"/proc/{fsm.process.pid}/task")]
+        assert len(threads) > 1 and {os.getpriority(os.PRIO_PROCESS, t) for t in threads} == {7}
+    finally:
+        fsm.stop()
+
+
 def test_bad_configuration_exits_2_with_the_reason(broker):
     done = run(["-m", "services.fsm"], broker, NOCODE_MIN_CONFIDENCE="7")
     assert done.returncode == 2

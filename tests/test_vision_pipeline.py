@@ -15,7 +15,7 @@ from shared.camera.hands import hand_tracker
 from shared.camera.source import CameraError, RealSenseSource
 from shared.messages import TrackingState
 from testbed.vision import scenarios as S
-from tests.vision_support import LONG_DROPOUT, SHORT_DROPOUT, error_mm, fault_scenario, make, unseen_scene
+from tests.vision_support import LONG_DROPOUT, SHORT_DROPOUT, error_mm, fault_scenario, make, tuning_scene, unseen_scene
 
 MARKER = MarkerConfig(hold_s=2.0)  # the recording covers the marker for 2.5 s
 
@@ -141,6 +141,40 @@ def test_one_calibration_holds_across_the_table_for_a_hand_and_cell_never_tuned_
         assert all(obs.tracking is TrackingState.tracked for _, obs in settled), name
         mean = np.mean([obs.p_target for _, obs in settled], axis=0)
         assert error_mm(mean, settled[0][0]["p_target"]) < 4.0, f"{name}: {1000 * (mean - settled[0][0]['p_target'])}"
+
+
+@pytest.mark.parametrize("hand,draw", [("four_0c960166", (555, 1, 231)), ("rock_15cb4e8b", (555, 5, 744))])
+def test_a_small_hand_with_its_fingers_on_the_marker_sheet_is_found_and_calibrates(tmp_path, hand, draw):
+    """The camera 66 cm up, a small hand (a tuning crop) held on the calibration reference, its fingers on the
+    marker's white sheet: the palm detector scored them 0.32 and 0.035 on the whole search region (0.5
+    needed), so the user could not calibrate (in 5 of 24 drawn cells). A closer window finds them: around the
+    faint palm, or at a corner of the region."""
+    t5 = S.target_grid()["T5"]
+    frames = S.absent(3, "start") + S.calibration(40, 0.0, 0.17)
+    frames += S.move(S.CALIBRATION_REFERENCE, t5, 10, "approach") + S.hold(t5, 14, "T5")
+    seen = run_through(make(tmp_path / "small.db3", frames, scene=tuning_scene(hand, draw)), "calibrate")
+    calibrating = [obs for truth, obs in seen if truth["label"] == "calibrate"]
+    assert all(obs.tracking is TrackingState.tracked for obs in calibrating[10:])
+    settled = [(truth, obs) for truth, obs in seen if truth["label"] == "T5"][6:]
+    mean = np.mean([obs.p_target for _, obs in settled], axis=0)
+    assert error_mm(mean, t5) < 2.0, "calibrated: a held point is where the fingertip is"
+
+
+def test_a_fingertip_just_before_the_marker_sheet_is_not_taken_to_the_printed_border(tmp_path):
+    """T2 is 1 cm before the marker's near edge: the fingertip ends on the white sheet 2-3 px before the black
+    border. Measured against the median of the colours past the fingertip (white and black) the sheet looked
+    like finger, and the apex went to the border in most frames: 4.4-5.7 mm off in 3 of 24 drawn cells (here,
+    with the default filter, 2.9 mm toward the border)."""
+    t = S.target_grid()
+    frames = S.absent(3, "start") + S.calibration(40, 0.0, 0.17)
+    frames += S.move(t["T2"] + [0.024, -0.025, 0.0], t["T2"], 8, "approach", 0.056, 0.006)
+    frames += S.hold(t["T2"], 14, "T2", 0.056, 0.006)
+    seen = run_through(make(tmp_path / "sheet.db3", frames, scene=tuning_scene("four_0c960166", (555, 4, 231))),
+                       "calibrate")
+    settled = [(truth, obs) for truth, obs in seen if truth["label"] == "T2"][6:]
+    mean = np.mean([obs.p_target for _, obs in settled], axis=0)
+    off_mm = 1000 * (mean - settled[0][0]["p_target"])
+    assert off_mm[1] < 1.0 and np.linalg.norm(off_mm) < 3.0, f"{off_mm} mm (+y: toward the border)"
 
 
 def test_a_traced_circle_is_followed_without_the_lag_of_an_average(tmp_path):

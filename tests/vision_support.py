@@ -61,5 +61,19 @@ def unseen_scene(index: int = 0):
     return varied_scene(crops[index], np.random.default_rng((7041, index)), seed=100 + index)
 
 
+def tuning_scene(hand: str, draw: tuple[int, ...]):
+    """A cell drawn as `make bench-vision` draws them (random generator seeded with `draw`), with a hand crop
+    of the tuning set: for failures found there, which may be reproduced and fixed."""
+    from testbed.vision.synthetic import HandCrop
+    from testbed.vision.variety import TUNING_HANDS, varied_scene
+
+    assert hand in TUNING_HANDS, "the evaluation crops are for the benchmark only"
+    try:
+        crop = next(c for c in HandCrop.load_all() if c.name == hand)
+    except FixturesMissing as exc:
+        pytest.skip(f"hand photographs not available: {exc}")
+    return varied_scene(crop, np.random.default_rng(draw), seed=300 + draw[1])
+
+
 def error_mm(p, truth_p) -> float:
     return float(np.linalg.norm(np.asarray(p) - np.asarray(truth_p)) * 1000)

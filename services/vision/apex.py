@@ -93,10 +93,15 @@ def _local_crossing(samples: np.ndarray, s: np.ndarray, near: float, min_contras
     after = samples[(off >= 2) & (off <= 5)]
     if len(before) < 3 or len(after) < 3:
         return None
-    finger, background = np.median(before, axis=0), np.median(after, axis=0)
-    if np.linalg.norm(finger - background) < min_contrast:
+    finger = np.median(before, axis=0)
+    # each colour seen after it that differs from the finger's, not their median: a fingertip on the marker's
+    # white sheet 2-3 px before its black border has two, and measured from a mix of both the sheet looked
+    # like finger (the apex went to the border, 5 mm on)
+    contrast = np.linalg.norm(after - finger, axis=1)
+    backgrounds = after[contrast >= min_contrast]
+    if len(backgrounds) == 0:
         return None
-    edge = _crossing(samples, s, finger, background, near - reach)
+    edge = _crossing(samples, s, finger, backgrounds, near - reach)
     return edge if edge is not None and abs(edge - near) <= reach else None
 
 
@@ -128,10 +133,13 @@ def depth_end(frame: Frame, tip: np.ndarray, dip: np.ndarray, step_m: float = 0.
 
 def _crossing(samples: np.ndarray, s: np.ndarray, finger: np.ndarray, background: np.ndarray,
               start: float) -> float | None:
-    """The first position from `start` on where the colour is nearer the background than the finger: a
-    distance from the background (1 on the finger, 0 on the background), not a projection on finger -
-    background, so that a nail of another colour than the skin still counts as finger."""
-    fingerness = np.linalg.norm(samples - background, axis=1) / max(float(np.linalg.norm(finger - background)), 1e-6)
+    """The first position from `start` on where the colour is nearer a background colour (one, or a row of
+    them: the nearest counts) than the finger: a distance from the background (1 on the finger, 0 on the
+    background), not a projection on finger - background, so that a nail of another colour than the skin
+    still counts as finger."""
+    background = np.atleast_2d(background)
+    scale = np.maximum(np.linalg.norm(finger - background, axis=1), 1e-6)
+    fingerness = (np.linalg.norm(samples[:, None] - background[None], axis=2) / scale).min(axis=1)
     first = int(np.searchsorted(s, start))
     below = np.nonzero(fingerness[first:] < 0.5)[0]
     if below.size == 0 or first + below[0] == 0:

@@ -25,6 +25,22 @@ class HandLandmarks:
     view: tuple[int, int, int, int] | None = None  # the image region (x0, y0, x1, y1) the tracker saw; None: all
 
 
+def search_windows(region: tuple[int, ...], zoom: float) -> list[tuple[int, int, int, int]]:
+    """Boxes `zoom` times the region's size in its four corners (overlapping for zoom > 1/2)."""
+    x0, y0, x1, y1 = region
+    w, h = round(zoom * (x1 - x0)), round(zoom * (y1 - y0))
+    return [(x, y, x + w, y + h) for y in (y0, y1 - h) for x in (x0, x1 - w)]
+
+
+def window_around(center: np.ndarray, region: tuple[int, ...], zoom: float) -> tuple[int, int, int, int]:
+    """The box `zoom` times the region's size, centred on `center` (px) as far as the region allows."""
+    x0, y0, x1, y1 = region
+    w, h = round(zoom * (x1 - x0)), round(zoom * (y1 - y0))
+    left = int(np.clip(round(center[0] - w / 2), x0, x1 - w))
+    top = int(np.clip(round(center[1] - h / 2), y0, y1 - h))
+    return left, top, left + w, top + h
+
+
 def region_of_interest(roi: tuple[float, float, float, float] | None, shape: tuple[int, ...]) -> tuple[int, ...]:
     """Pixel box (x0, y0, x1, y1) of `roi` (fractions of the image) in an image of `shape`; None: the centred
     square, as tall as the image."""
@@ -127,14 +143,14 @@ class PalmDetector:
         self._anchors = palm_anchors()
         self.min_score = min_score
 
-    def detect(self, square: np.ndarray) -> tuple[np.ndarray, np.ndarray, float] | None:
+    def detect(self, square: np.ndarray, min_score: float | None = None) -> tuple[np.ndarray, np.ndarray, float] | None:
         """The most confident palm in a square RGB image: its box (cx, cy, w, h) and keypoints (7 x 2), both
-        as fractions of the image, and its score; None below min_score."""
+        as fractions of the image, and its score; None below `min_score` (default: the detector's)."""
         small = cv2.resize(square, (self.SIZE, self.SIZE), interpolation=cv2.INTER_AREA)
         np.multiply(small, np.float32(1 / 255), out=self._model.tensor(self._input)()[0])  # no reference kept
         self._model.invoke()
         scores = 1 / (1 + np.exp(-np.clip(self._model.get_tensor(self._scores)[0, :, 0], -100, 100)))
-        found = np.nonzero(scores >= self.min_score)[0]
+        found = np.nonzero(scores >= (self.min_score if min_score is None else min_score))[0]
         if found.size == 0:
             return None
         raw = self._model.get_tensor(self._boxes)[0, found] / self.SIZE
@@ -164,6 +180,14 @@ class LandmarkModelTracker:
     landmark model takes 9-13 ms on `threads` cores, and its landmarks are MediaPipe's within 0.06 px (p95,
     measured on the demo recording).
 
+    While no hand is followed, every other palm search looks at a window two thirds the region's size (ZOOM)
+    instead of the whole region: around a palm the last search saw but scored below `min_detection` (from
+    FAINT up), else at each corner of the region in turn. A hand too small for the region shrunk to 192 px
+    is seen there at 2.25 times the area (measured on tuning hands 66 cm below the camera, their fingers on
+    the marker's white sheet: 0.32 and 0.035 in the region, where 0.5 is needed; 0.83-0.96 in windows of 2/3
+    the side holding them). A frame still costs one palm search; a hand that comes into view may be found
+    one frame later, a small one within eight frames.
+
     Unlike MediaPipe, a palm found in one frame gets its landmarks in the next: the palm detector (~16 ms)
     and the landmark model (~10 ms) with the fingertip's geometry after them took longer than a camera
     period (~35 ms), so each frame a hand was found in was one a live camera dropped. The hand is reported
@@ -173,6 +197,7 @@ class LandmarkModelTracker:
     RECT_LANDMARKS = (0, 1, 2, 3, 5, 6, 9, 10, 13, 14, 17, 18)  # the palm and the finger bases frame the hand
     RECT_SCALE, RECT_SHIFT_Y = 2.0, -0.1  # the hand's box doubled, moved a tenth toward the fingers
     PALM_SCALE, PALM_SHIFT_Y = 2.6, -0.5  # the palm's box to the whole hand's (MediaPipe's hand detector graph)
+    FAINT, ZOOM = 0.1, 2 / 3  # a palm scored this high is looked at closer, in a window this part of the region
 
     def __init__(self, model_path: Path, min_detection: float = 0.5, min_tracking: float = 0.5,
                  roi: tuple[float, float, float, float] | None = None, threads: int = 2, model: str = "full"):
@@ -201,6 +226,8 @@ class LandmarkModelTracker:
         self.roi = roi
         self._followed: np.ndarray | None = None  # last frame's landmarks, px
         self._palm_found: tuple[np.ndarray, tuple[int, ...]] | None = None  # last frame's palm: rectangle, view
+        self._closer: tuple[int, int, int, int] | None = None  # where last frame's search saw a faint palm
+        self._searches = 0  # palm searches since a hand was last followed
 
     def detect(self, rgb: np.ndarray, stamp_ms: int) -> HandLandmarks | None:
         hand = None
@@ -211,24 +238,37 @@ class LandmarkModelTracker:
             hand = self._hand_in(rgb, *self._palm_found)
             self._palm_found = None
         else:
-            self._palm_found = self._find_palm(rgb)
+            region = region_of_interest(self.roi, rgb.shape)
+            if self._searches % 2 == 0:
+                self._palm_found = self._find_palm(rgb, region, self.FAINT)
+            else:
+                corner = search_windows(region, self.ZOOM)[self._searches // 2 % 4]
+                self._palm_found, self._closer = self._find_palm(rgb, self._closer or corner), None
+            self._searches += 1
         self._followed = hand.pixels if hand is not None else None
+        if hand is not None:
+            self._searches = 0  # once lost, the whole region first
         return hand
 
-    def _find_palm(self, rgb: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]] | None:
-        """A palm in the region of interest: the hand's rectangle from it (model input px → image px) and the
-        region; None without one."""
-        x0, y0, x1, y1 = region_of_interest(self.roi, rgb.shape)
+    def _find_palm(self, rgb: np.ndarray, region: tuple[int, ...],
+                   faint: float | None = None) -> tuple[np.ndarray, tuple[int, ...]] | None:
+        """A palm in `region` (x0, y0, x1, y1 px): the hand's rectangle from it (model input px → image px) and
+        the region; None without one. A palm scored from `faint` up to the detector's threshold: None, and
+        the window around it to look at next (`_closer`)."""
+        x0, y0, x1, y1 = region
         side = max(x1 - x0, y1 - y0)
         square = rgb[y0:y1, x0:x1]
         if square.shape[0] != square.shape[1]:  # padded at the bottom or right, as MediaPipe does
             square = cv2.copyMakeBorder(square, 0, side - square.shape[0], 0, side - square.shape[1],
                                         cv2.BORDER_CONSTANT, value=0)
-        palm = self._palm.detect(square)
+        palm = self._palm.detect(square, faint)
         if palm is None:
             return None
-        box, keypoints, _ = palm
+        box, keypoints, score = palm
         box, keypoints = box * side, keypoints * side  # px of the square
+        if score < self._palm.min_score:
+            self._closer = window_around(box[:2] + [x0, y0], region, self.ZOOM)
+            return None
         angle = np.pi / 2 - np.arctan2(keypoints[0, 1] - keypoints[2, 1], keypoints[2, 0] - keypoints[0, 0])
         turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
         centre = box[:2] + turn @ [0.0, self.PALM_SHIFT_Y * box[3]] + [x0, y0]

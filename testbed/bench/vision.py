@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -32,6 +33,7 @@ from shared.camera.loop import spare_frames_full_collections
 from shared.camera.source import RealSenseSource
 from shared.config import load_settings
 from shared.messages import TrackingState
+from shared.runner import set_nice
 from testbed.bench import Metric, percentile
 from testbed.vision import scenarios as S
 from testbed.vision.make_recording import DEFAULT_HAND, scene
@@ -202,6 +204,18 @@ def _e2e_ms(recording: Path, profiles: Path) -> list[float]:
 
 
 def run() -> list[Metric]:
+    """At the scheduling priority the vision service runs at (its `nice`), as the benchmark stands in for it."""
+    before = os.getpriority(os.PRIO_PROCESS, 0)
+    nice = load_settings(VisionSettings).nice
+    why = set_nice(nice) if nice is not None else None
+    print(f"  at nice {os.getpriority(os.PRIO_PROCESS, 0)}, as the vision service runs" + (f" ({why})" if why else ""))
+    try:
+        return _measure()
+    finally:
+        set_nice(before)
+
+
+def _measure() -> list[Metric]:
     rng = np.random.default_rng(2024)
     filters = FilterConfig()
     tracker = hand_tracker(TRACKING)
