@@ -46,9 +46,12 @@ def make_recording(path: Path, frames, hand: str | None = None, seed: int = 11) 
     return json.loads(truth_path(path).read_text())
 
 
-def square_recording(folder: Path, still_frames: int = 45, lock_frames: int = 40) -> tuple[Path, dict]:
-    path = Path(folder) / f"teleop_square_{lock_frames}_{still_frames}_30fps.db3"
-    return path, make_recording(path, S.teleop_square(still_frames=still_frames, lock_frames=lock_frames))
+def square_recording(folder: Path, still_frames: int = 45, lock_frames: int = 40,
+                     start_frames: int = 5) -> tuple[Path, dict]:
+    name = f"teleop_square_{lock_frames}_{still_frames}_30fps.db3"
+    path = Path(folder) / (name if start_frames == 5 else f"{start_frames}_{name}")
+    return path, make_recording(path, S.teleop_square(still_frames=still_frames, lock_frames=lock_frames,
+                                                      start_frames=start_frames))
 
 
 def p_teleopcam_truth(truth: dict) -> dict[int, np.ndarray]:

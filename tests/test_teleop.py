@@ -22,9 +22,12 @@ def recordings():
     return REPO_ROOT / "build" / "recordings" / "teleop"  # generated once (fixed seed), like the task recordings
 
 
-def square(recordings, **kw):
+def square(recordings, start_frames=60, **kw):
+    """The square, two seconds without a hand first: the teleoperation mode is entered meanwhile, however
+    long that takes on a busy machine (a CI run took so long that 'lock', said at a frame number, came
+    40 ms after the mode: every frame before it had gone by)."""
     try:
-        return square_recording(recordings, **kw)
+        return square_recording(recordings, start_frames=start_frames, **kw)
     except FixturesMissing as exc:
         pytest.skip(f"hand photographs not available: {exc}")
 
@@ -56,8 +59,6 @@ def test_the_hand_moves_the_robot_along_the_mapped_path_and_losing_it_stops_all(
     recording, truth = square(recordings)
     s = cell.session(recording, truth, [("lock here", 20, "lock")])
     lock = said_at(s, "lock")
-    # from the mode's answer to the lock's, whichever frames the camera delivered: in one CI run the palm
-    # messages of frames 1..26 arrived within two robot states (40 ms) of each other
     t, tcp = s.tcp()
     before = tcp[(t >= s.answered_at("teleoperation mode")) & (t <= s.answered_at("lock"))]
     assert len(before) > 10 and np.ptp(before[:, :3], axis=0).max() < 1e-4, "nothing moves before 'lock'"
@@ -120,7 +121,7 @@ def test_a_spoken_session_locks_and_moves_the_robot(cell, recordings, tmp_path):
     from testbed.harness import ServiceProcess
     from tests.voice_support import stream
 
-    recording, truth = square(recordings, lock_frames=390)
+    recording, truth = square(recordings, start_frames=5, lock_frames=390)
     audio = stream(["teleoperation mode", "lock hand"], tmp_path, tmp_path / "teleop" / "teleop.wav", gap_s=1.0)
     voice = ServiceProcess("voice", cell.broker.files, env={
         "NOCODE_AUDIO__KIND": "file", "NOCODE_AUDIO__PATH": str(audio.parent), "NOCODE_AUDIO__REAL_TIME": "true",

@@ -81,15 +81,16 @@ TELEOP_START = np.array([0.0, -0.12, 0.10])  # the palm held up in front of the 
 
 
 def teleop_square(side: float = 0.05, frames_per_side: int = 30, still_frames: int = 30,
-                  lock_frames: int = 40) -> list[FrameSpec]:
-    """Teleoperation: held up (lock here), a square traced in the camera's view, held still, withdrawn."""
+                  lock_frames: int = 40, start_frames: int = 5) -> list[FrameSpec]:
+    """Teleoperation: no hand for `start_frames`, then held up (lock here), a square traced in the camera's
+    view, held still, withdrawn."""
     a = TELEOP_START
     corners = [a, a + [side, 0, 0], a + [side, side, 0], a + [0, side, 0], a]
     path = []
     for p0, p1 in zip(corners[:-1], corners[1:]):
         path += move(p0, p1, frames_per_side, "square")
-    return (absent(5, "start") + hold(a, lock_frames, "lock here") + path + hold(a, still_frames, "still")
-            + absent(20, "hand gone"))
+    return (absent(start_frames, "start") + hold(a, lock_frames, "lock here") + path
+            + hold(a, still_frames, "still") + absent(20, "hand gone"))
 
 
 SCENARIOS["teleop_square"] = teleop_square
