@@ -71,8 +71,8 @@ class Session:
     fsm: list[FsmState] = field(default_factory=list)
     status: list[TeleopStatus] = field(default_factory=list)
     commands: list[tuple[float, RobotCommand]] = field(default_factory=list)  # (UNIX receive time, command)
-    said: list[tuple[int, str, IntentResult, float]] = field(default_factory=list)  # (frame, phrase, answer,
-    # monotonic time the answer came)
+    # (frame, phrase, answer, monotonic time the answer came)
+    said: list[tuple[int, str, IntentResult, float]] = field(default_factory=list)
     locked_at: float | None = None  # monotonic receive time of the first status that says locked
 
     def frame_before(self, t: float) -> int:
