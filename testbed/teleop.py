@@ -48,8 +48,7 @@ def make_recording(path: Path, frames, hand: str | None = None, seed: int = 11) 
 
 def square_recording(folder: Path, still_frames: int = 45, lock_frames: int = 40,
                      start_frames: int = 5) -> tuple[Path, dict]:
-    name = f"teleop_square_{lock_frames}_{still_frames}_30fps.db3"
-    path = Path(folder) / (name if start_frames == 5 else f"{start_frames}_{name}")
+    path = Path(folder) / f"teleop_square_{start_frames}_{lock_frames}_{still_frames}_30fps.db3"
     return path, make_recording(path, S.teleop_square(still_frames=still_frames, lock_frames=lock_frames,
                                                       start_frames=start_frames))
 

@@ -28,8 +28,7 @@ class HandLandmarks:
 def search_windows(region: tuple[int, ...], zoom: float) -> list[tuple[int, int, int, int]]:
     """Boxes `zoom` times the region's size in its four corners (overlapping for zoom > 1/2)."""
     x0, y0, x1, y1 = region
-    w, h = round(zoom * (x1 - x0)), round(zoom * (y1 - y0))
-    return [(x, y, x + w, y + h) for y in (y0, y1 - h) for x in (x0, x1 - w)]
+    return [window_around(np.array([x, y]), region, zoom) for y in (y0, y1) for x in (x0, x1)]
 
 
 def window_around(center: np.ndarray, region: tuple[int, ...], zoom: float) -> tuple[int, int, int, int]:
