@@ -42,7 +42,7 @@ def make_recording(path: Path, frames, hand: str | None = None, seed: int = 11) 
 
     path = Path(path)
     if not is_current(path):
-        write_synthetic(path, scene(hand or DEFAULT_HAND, seed), frames, paced=True)  # played in real time
+        write_synthetic(path, scene(hand or DEFAULT_HAND, seed), frames)
     return json.loads(truth_path(path).read_text())
 
 

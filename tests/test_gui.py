@@ -36,6 +36,7 @@ from tests.voice_support import stream
 
 playwright_api = pytest.importorskip("playwright.sync_api")
 expect = playwright_api.expect
+expect.set_options(timeout=10_000)  # the page's answer on a busy machine: CI's showed a line after 5 s
 
 pytestmark = pytest.mark.timeout(300)
 

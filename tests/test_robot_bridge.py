@@ -124,12 +124,14 @@ def test_a_servo_stream_is_judged_against_the_tcp_now_not_the_last_published_sta
     for i in range(1, 101):  # 40 mm in 0.8 s, a target every 8 ms as the teleop stream sends them
         sent.append(robot.send({"kind": "servo", "pose": shifted(start, dy=0.0004 * i), "period_s": 0.008}))
         time.sleep(0.008)
+    # followed to the stream's end before it is stopped: on a busy machine the bridge may run behind it
+    end = robot.rec.wait_for(RobotState, lambda s: s.tcp_pose[1] - start[1] > 0.039 and not s.moving,
+                             timeout_s=10).tcp_pose  # not robot.state(): that forgets the results kept so far
     robot.send({"kind": "stop"})
     ids = {f.command_id for f in sent}
     refused = [r for r in robot.rec.of(RobotResult) if r.command_id in ids and r.outcome is RobotOutcome.refused]
     assert not refused, refused[0].detail
-    end = robot.state(lambda s: not s.moving, timeout_s=10).tcp_pose
-    assert end[1] - start[1] > 0.03, "the robot followed the stream"
+    assert end[1] - start[1] < 0.041, "the robot followed the stream to its last target"
 
 
 def test_malformed_command_is_answered_on_the_error_topic(robot):
@@ -165,7 +167,7 @@ def test_emergency_stop_halts_a_move_and_blocks_motion_until_reset(robot):
     cid = robot.send({"kind": "move_to", "pose": shifted(start, dz=-0.3), "speed_mps": 0.2,
                       "acceleration_mps2": 1.0})
     robot.result(cid, RobotOutcome.accepted)
-    time.sleep(0.3)
+    robot.state(lambda s: start[2] - s.tcp_pose[2] > 0.01)  # under way (a busy machine: not after a fixed time)
     robot.rec.bus.publish(topics.ESTOP, EmergencyStop(reason="test button")).wait(5)
     assert "test button" in robot.result(cid, RobotOutcome.stopped).detail
     state = robot.state(lambda s: s.safety is SafetyState.protective_stop)

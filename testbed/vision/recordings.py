@@ -26,7 +26,10 @@ def truth_path(recording: Path) -> Path:
 def is_current(recording: Path) -> bool:
     """A cached recording made by this renderer (an older one is made again)."""
     truth = truth_path(recording)
-    return recording.exists() and truth.exists() and json.loads(truth.read_text()).get("renderer") == RENDERER
+    if not (recording.exists() and truth.exists()):
+        return False
+    meta = json.loads(truth.read_text())
+    return meta.get("renderer") == RENDERER and meta.get("paced_fps") is not None
 
 
 def tip_in_view(meta: dict, p_target, border_px: float = 0.0) -> bool:
@@ -46,12 +49,13 @@ def leaving_frames(grid: dict) -> list[FrameSpec]:
     return S.hold(grid["T5"], 12, "held") + S.move(grid["T5"], outside, 30, "leaving") + S.hold(outside, 10, "outside")
 
 
-def write_synthetic(path: Path, scene: Scene, frames: list[FrameSpec], paced: bool = False) -> Path:
+def write_synthetic(path: Path, scene: Scene, frames: list[FrameSpec]) -> Path:
     """Render `frames` into a .db3 recording at `path`; returns the ground-truth file written beside it.
 
-    The recorder stores the wall time each frame arrived, and real-time playback follows it: as rendered,
-    a recording plays at the render's pace (~10 frames/s here). `paced` re-times it to the camera's rate
-    (`retime`), for recordings played in real time (teleoperation)."""
+    The recorder stores the wall time each frame arrived, and real-time playback follows it, so the
+    recording is re-timed to the camera's rate (`retime`): as rendered it would play at the render's pace,
+    which follows the machine's load (a task recording rendered on an idle machine played at 73 frames/s,
+    and the vision service used 1.3-1.7 cores to keep up)."""
     path = Path(path)
     cam = scene.camera
     truth = []
@@ -70,10 +74,9 @@ def write_synthetic(path: Path, scene: Scene, frames: list[FrameSpec], paced: bo
         "X_target_color": {"translation": scene.X_target_color[:3, 3].tolist(),
                            "rotvec": poses.rotvec(scene.X_target_color).tolist()},
         "marker": asdict(scene.marker), "color": asdict(scene.camera.color), "depth": asdict(scene.camera.depth),
-        "frames": truth,
+        "paced_fps": cam.fps, "frames": truth,
     }
-    if paced:
-        retime(path, cam.fps)
+    retime(path, cam.fps)
     out = truth_path(path)
     out.write_text(json.dumps(meta, indent=1))
     return out
