@@ -262,3 +262,17 @@ def test_an_answer_is_whole_while_a_question_is_open(nlu):
     assert nlu.understand("delete", 0.9, TEACHING).outcome is Outcome.confirm
     assert nlu.whole_command("yes", TEACHING) and nlu.whole_command("No.", TEACHING)
     assert not nlu.whole_command("delete", TEACHING)
+
+
+def test_a_misheard_command_of_another_state_is_refused_by_its_name_with_the_way_to_it(nlu):
+    """'end spline' heard as 'and spline' in idle (make demo): refused as 'end spline', not as no command."""
+    from shared.commands import Mode
+    from shared.refusals import not_available
+
+    vocab = load_vocabulary()
+    idle = {C.help, C.home, C.teaching_mode, C.teleoperation_mode, C.playback_mode, C.robot_calibration_mode}
+    u = nlu.understand("and spline.", 0.9, idle, lambda c: not_available(vocab, c, Mode.idle, "idle", sorted(idle)))
+    assert (u.outcome, u.command) == (Outcome.rejected, C.end)
+    assert "'end spline' is not available in idle" in u.reason, u.reason
+    assert nlu.understand("and spline.", 0.9, TEACHING | {C.end}).command is C.end  # where it is allowed, obeyed
+    assert nlu.understand("and spline the weather", 0.9, idle).reason.endswith("is not a command: please repeat")

@@ -166,18 +166,27 @@ class Understander:
             if "is not a command" not in str(exc):
                 raise
         # misheard: the closest phrase with the utterance's words, if close enough (slots and names need an
-        # exact phrase)
+        # exact phrase); among the state's commands first, then any, so that a command of another state is
+        # refused by its name with the way to it ("and spline" in idle), not as no command at all
+        if allowed is not None:
+            best, score = self._closest(said, allowed)
+            if best is not None and score >= FUZZY_MIN_IN_STATE:
+                return best, {}, score
+        best, score = self._closest(said, None)
+        if best is None or score < FUZZY_MIN:
+            raise ParseError(f"'{said}' is not a command: please repeat")
+        return best, {}, score
+
+    def _closest(self, said: str, among: set[Command] | None) -> tuple[Command | None, float]:
         best, score = None, 0.0
         for phrase, command in self._phrases:
             entry = self.vocab.commands[command]
-            if entry.slot is not None or entry.takes_name or (allowed is not None and command not in allowed):
+            if entry.slot is not None or entry.takes_name or (among is not None and command not in among):
                 continue
             ratio = _alike(said, phrase)
             if ratio > score:
                 best, score = command, ratio
-        if best is None or score < (FUZZY_MIN if allowed is None else FUZZY_MIN_IN_STATE):
-            raise ParseError(f"'{said}' is not a command: please repeat")
-        return best, {}, score
+        return best, score
 
     def _command(self, said: str, confidence: float, allowed: set[Command] | None, refuse=None) -> Understanding:
         try:
