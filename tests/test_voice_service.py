@@ -197,8 +197,9 @@ def test_malformed_audio_file_is_reported_and_skipped(audio_dir, start_service, 
     ({"NOCODE_AUDIO__KIND": "file", "NOCODE_AUDIO__PATH": "/nowhere/audio"}, "/nowhere/audio does not exist"),
     ({"NOCODE_ENGINE__MODEL_PATH": "/nowhere/model"}, "/nowhere/model is not a faster-whisper model folder"),
 ])
-def test_missing_microphone_or_model_is_a_clear_start_up_error(broker, audio_dir, env, message):
-    base = voice_env(audio_dir)
+def test_missing_microphone_or_model_is_a_clear_start_up_error(broker, tmp_path, env, message):
+    write_wav(tmp_path / "silence.wav", np.zeros(RATE, np.int16))  # an audio folder that is fine by itself
+    base = voice_env(tmp_path)
     done = subprocess.run([sys.executable, "-m", "services.voice"], cwd=REPO_ROOT, capture_output=True, text=True,
                           timeout=60, env={**os.environ, **bus_env(broker.files), **base, **env})
     assert done.returncode == 2
