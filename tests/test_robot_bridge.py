@@ -125,7 +125,7 @@ def test_a_servo_stream_is_judged_against_the_tcp_now_not_the_last_published_sta
         sent.append(robot.send({"kind": "servo", "pose": shifted(start, dy=0.0004 * i), "period_s": 0.008}))
         time.sleep(0.008)
     # followed to the stream's end before it is stopped: on a busy machine the bridge may run behind it
-    end = robot.rec.wait_for(RobotState, lambda s: s.tcp_pose[1] - start[1] > 0.039 and not s.moving,
+    end = robot.rec.wait_for(RobotState, lambda s: s.connected and s.tcp_pose[1] - start[1] > 0.039 and not s.moving,
                              timeout_s=10).tcp_pose  # not robot.state(): that forgets the results kept so far
     robot.send({"kind": "stop"})
     ids = {f.command_id for f in sent}
