@@ -118,17 +118,31 @@ def test_the_rate_law_drives_the_robot_like_a_joystick(cell, recordings):
 
 @pytest.mark.timeout(300)  # on a fresh clone it renders its recording first (once; a minute on a busy machine)
 def test_a_spoken_session_locks_and_moves_the_robot(cell, recordings, tmp_path):
+    import os
+    import threading
+
+    from services.voice.audio import read_wav
     from testbed.harness import ServiceProcess
+    from testbed.voice.dialog import Speaker
     from tests.voice_support import stream
 
     recording, truth = square(recordings, start_frames=5, lock_frames=390)
-    audio = stream(["teleoperation mode", "lock hand"], tmp_path, tmp_path / "teleop" / "teleop.wav", gap_s=1.0)
+    speech = read_wav(stream(["teleoperation mode", "lock hand"], tmp_path, tmp_path / "teleop.wav", gap_s=1.0))
+    microphone = tmp_path / "microphone"
+    os.mkfifo(microphone)
     voice = ServiceProcess("voice", cell.broker.files, env={
-        "NOCODE_AUDIO__KIND": "file", "NOCODE_AUDIO__PATH": str(audio.parent), "NOCODE_AUDIO__REAL_TIME": "true",
-        "NOCODE_VAD__PUSH_TO_TALK": "false"})
-    try:  # the voice starts once the camera sees the hand, held up for 13 s while it loads and the user speaks
-        s = cell.session(recording, truth, [], before=(), on_start=lambda: voice.start(), timeout_s=90)
+        "NOCODE_AUDIO__KIND": "pipe", "NOCODE_AUDIO__PATH": str(microphone), "NOCODE_VAD__PUSH_TO_TALK": "false"})
+    speaker = Speaker(microphone, None)  # silence at a microphone's pace, and the user's speech when said
+    try:
+        voice.start()
+        speaker.start()
+        # loaded before the hand is up: its start-up took so long beside two spinning processes that "lock
+        # hand", played from a file as it started, came after the 13 s the hand is held up
+        voice.wait_online(timeout_s=120)
+        s = cell.session(recording, truth, [], before=(), timeout_s=90, on_start=lambda: threading.Thread(
+            target=speaker.say, args=(speech,), daemon=True).start())  # said once the camera sees the hand
     finally:
+        speaker.closing.set()
         voice.stop()
     assert any(f.sub_state == "translating" and f.last_command is Command.lock for f in s.fsm), voice.output()[-2000:]
     assert s.locked_at is not None, s.status[-1].detail
