@@ -27,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -198,33 +199,55 @@ def _loopback_tls() -> Path:
     return _LOOPBACK_TLS[0]
 
 
+class _PortTaken(RuntimeError):
+    pass
+
+
 class LocalBroker:
     """A Mosquitto process on loopback with the project's config; for tests, benchmarks and tools."""
 
-    def __init__(self, files: BrokerFiles):
+    def __init__(self, files: BrokerFiles, new_ports: Callable[[], BrokerFiles] | None = None):
         self.files = files
         self.process: subprocess.Popen | None = None
         self.log_path = files.root / "mosquitto.log"
+        self._new_ports = new_ports  # until the first start: the files on other free ports
 
     @classmethod
     def on_free_ports(cls, root: Path, acl_text: str | None = None,
                       cells: tuple[str, ...] = ("cell1", "cell2")) -> LocalBroker:
-        return cls(setup(root, free_port(), free_port(), free_port(), cells, acl_text, _loopback_tls()))
+        def files() -> BrokerFiles:
+            return setup(root, free_port(), free_port(), free_port(), cells, acl_text, _loopback_tls())
+        return cls(files(), files)
 
     def start(self, timeout_s: float = 10.0) -> LocalBroker:
+        # a port found free can be taken before Mosquitto binds it (another test run's client or broker on
+        # this machine): on free ports, a broker that never ran moves to others and tries again
+        for _attempt in range(4 if self._new_ports else 1):
+            try:
+                return self._start(timeout_s)
+            except _PortTaken:
+                self.files = self._new_ports()
+        return self._start(timeout_s)
+
+    def _start(self, timeout_s: float) -> LocalBroker:
         exe = shutil.which("mosquitto") or "/usr/sbin/mosquitto"
         if not Path(exe).exists():
             raise RuntimeError("mosquitto is not installed: run `make setup` (apt-get install mosquitto)")
+        logged = self.log_path.stat().st_size if self.log_path.exists() else 0
         log = open(self.log_path, "ab")
         self.process = subprocess.Popen([exe, "-c", str(self.files.local_conf)], stdout=log, stderr=log,
                                         preexec_fn=die_with_parent)
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if self.process.poll() is not None:
-                raise RuntimeError(f"mosquitto exited with {self.process.returncode}: {self.log_path.read_text()}")
+                said = self.log_path.read_bytes()[logged:].decode(errors="replace")
+                if self._new_ports and "Address already in use" in said:
+                    raise _PortTaken(said)
+                raise RuntimeError(f"mosquitto exited with {self.process.returncode}: {said}")
             try:  # every listener: the WebSocket one opens a few hundred ms after the others
                 for port in self.files.ports:
                     socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
+                self._new_ports = None  # clients know these ports now: a restart keeps them
                 return self
             except OSError:
                 time.sleep(0.05)

@@ -103,6 +103,7 @@ class ScriptedUser:
         for it to start again before the first phrase. Ends when the recording ends (or wraps round)."""
         pending = sorted(task.say.items())
         last_progress, last_frame, started = None, 0, not from_first_frame
+        stopped, cameras = "the time ran out", set()
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             try:
@@ -115,6 +116,9 @@ class ScriptedUser:
                     self.echo(f"    teaching: {msg.feedback}")
             elif isinstance(msg, FingertipPose):
                 wrapped = msg.frame_number < last_frame
+                cameras.add(msg.camera)
+                stopped = (f"frame {msg.frame_number} came after frame {last_frame} (cameras seen: "
+                           f"{', '.join(sorted(cameras))})" if wrapped else f"frame {msg.frame_number} came")
                 last_frame = msg.frame_number
                 if not started:
                     started = wrapped or msg.frame_number <= 3
@@ -125,6 +129,7 @@ class ScriptedUser:
                 while pending and msg.frame_number >= pending[0][0]:
                     self.say(pending.pop(0)[1], repeat_for_s=5.0, at=msg.captured_at)
             elif isinstance(msg, CameraStatus) and msg.state is CameraState.ended:
+                stopped = f"the camera reported the end of its recording after frame {last_frame}"
                 break
         time.sleep(0.5)
         while not self.events.empty():
@@ -132,7 +137,8 @@ class ScriptedUser:
             if isinstance(msg, TeachingProgress):
                 last_progress = msg
         if pending:
-            self.echo(f"  (recording ended before: {', '.join(p for _, p in pending)})")
+            # why, for a run that fails here
+            self.echo(f"  (recording ended before: {', '.join(p for _, p in pending)}: {stopped})")
         return last_progress
 
     def play(self, timeout_s: float = 180.0) -> PlaybackProgress | None:

@@ -28,6 +28,19 @@ class GuiCell(ProcessCell):
         self.database = self.root / "programs.db"
 
     def __enter__(self) -> GuiCell:
+        for _ in range(3):
+            try:
+                return self._start()
+            except RuntimeError as exc:
+                # the port found free was taken before the GUI bound it (another test run on this machine):
+                # everything was stopped; again on another port
+                if "the GUI could not serve" not in str(exc):
+                    raise
+                self.port = free_port()
+                self.url = f"http://127.0.0.1:{self.port}/"
+        return self._start()
+
+    def _start(self) -> GuiCell:
         from testbed.loopback import free_controller_host
 
         host = free_controller_host()
@@ -65,8 +78,17 @@ def open_page(browser, url: str, width: int = 1280, height: int = 800):
 
 
 def skip_tutorial(page) -> None:
-    """The tutorial of a mode shows the first time the tab enters it."""
+    """The tutorial of a mode shows the first time the tab enters it. The wait is long: with the GUI tests on
+    one core, beside the cameras' processes (nice -10), the tutorial came up to 8 s after the click, and CI's
+    2 cores once missed 10 s twice in a run."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
     skip = page.get_by_test_id("tutorial-skip")
-    skip.wait_for(timeout=10_000)
+    try:
+        skip.wait_for(timeout=30_000)
+    except PlaywrightTimeout as exc:  # say what the page showed instead: the state, and what the FSM answered
+        heard = page.get_by_test_id("heard").inner_text(timeout=5_000).splitlines()[:6]
+        state = page.get_by_test_id("fsm-state").inner_text(timeout=5_000)
+        raise AssertionError(f"no tutorial within 30 s; the page shows {state!r}, commands heard {heard}") from exc
     skip.click()
     skip.wait_for(state="hidden")

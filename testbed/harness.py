@@ -49,8 +49,10 @@ class ServiceProcess:
                                         preexec_fn=die_with_parent)
         return self
 
-    def wait_online(self, timeout_s: float = 20.0) -> None:
-        """Block until the service's retained status says online."""
+    def wait_online(self, timeout_s: float = 60.0) -> None:
+        """Block until the service's retained status says online. A service that exits is reported at once; the
+        wait for one still starting is long because a suite run on this shared machine had the simulator not
+        online within 20 s."""
         online = threading.Event()
         watcher = Bus(bus_settings(self.files), self.cell, "cli", persistent=False)
 

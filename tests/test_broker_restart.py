@@ -2,8 +2,10 @@
 sent during the outage are delivered."""
 
 import shutil
+import socket
 
 from shared import topics
+from shared.broker import LocalBroker
 from shared.bus import Bus
 from shared.commands import Command, Mode
 from shared.messages import CameraState, CameraStatus, FsmState, Intent, IntentSource, ServiceStatus
@@ -62,3 +64,22 @@ def test_retained_state_published_before_connecting_arrives_once(broker, client)
         assert len(starting) == 1, [m.header.seq for m in starting]
     finally:
         bus.close(publish_offline=False)
+
+
+def test_a_broker_on_free_ports_moves_to_others_when_one_is_taken_before_it_binds(tmp_path):
+    """Two test runs on one machine: a port found free may be taken before Mosquitto binds it."""
+    broker = LocalBroker.on_free_ports(tmp_path / "broker")
+    chosen = broker.files.ports
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", chosen[0]))
+        taken.listen()
+        with broker:
+            assert broker.files.ports != chosen and chosen[0] not in broker.files.ports
+            assert "Address already in use" in broker.log_path.read_text()
+            said = Bus(bus_settings(broker.files), "cell1", "cli", persistent=False)
+            said.start(wait_s=10)
+            said.close()
+            moved = broker.files.ports
+            broker.stop()
+            broker.start()  # clients know these ports now: a restart keeps them
+            assert broker.files.ports == moved

@@ -223,11 +223,13 @@ def test_the_teleoperation_screen_shows_the_hand_the_locked_box_and_the_offset(p
 def test_the_estop_button_stops_the_robot(page, bus):
     robot = RobotClient(bus.bus)
     start = robot.wait_state(20).tcp_pose
+    # 15 s of the controller's time: on a busy machine the click's way through the page takes seconds, and a
+    # simulated controller that fell behind catches up faster than the wall clock
     move = robot.send({"kind": "move_to", "pose": [start[0], start[1], start[2] - 0.3, *start[3:]],
-                       "speed_mps": 0.1, "acceleration_mps2": 0.5})
+                       "speed_mps": 0.02, "acceleration_mps2": 0.5})
     bus.wait_for(RobotState, lambda s: s.moving, timeout_s=10)
     page.get_by_test_id("estop").click()
-    assert move.result(10).outcome is RobotOutcome.stopped
+    assert move.result(60).outcome is RobotOutcome.stopped
     bus.wait_for(RobotState, lambda s: s.safety is SafetyState.protective_stop and not s.moving)
     expect(page.get_by_test_id("robot")).to_have_attribute("data-safety", "protective_stop")
     assert robot.send({"kind": "reset_stop"}).result(10).outcome is RobotOutcome.done
@@ -295,3 +297,21 @@ def test_without_its_password_file_a_gui_beyond_loopback_does_not_start(cell, tm
         "NOCODE_HOST": "0.0.0.0", "NOCODE_OPERATOR_PASSWORD_FILE": str(tmp_path / "missing")}).start()
     assert gui.process.wait(30) == 2
     assert "needs the operator login" in gui.output()
+
+
+def test_a_gui_cell_moves_to_another_port_when_its_port_is_taken_before_the_gui_binds_it(tmp_path):
+    """Two test runs on one machine: the port found free may be taken before the GUI serves on it."""
+    import socket
+    import urllib.request
+
+    cell = GuiCell(tmp_path / "cell", tmp_path / "unused.db3", tmp_path / "unused", services=("gui",))
+    chosen = cell.port
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", chosen))
+        taken.listen()
+        with cell:
+            assert cell.port != chosen
+            with urllib.request.urlopen(cell.url, timeout=30) as page:
+                assert page.status == 200
+    log = (tmp_path / "cell" / "broker" / "gui-cell1.log").read_text()
+    assert f"the GUI could not serve on 127.0.0.1:{chosen}" in log, log

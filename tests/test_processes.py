@@ -10,6 +10,7 @@ from shared.commands import Mode
 from shared.config import REPO_ROOT
 from shared.messages import FsmState, ServiceStatus
 from testbed.harness import ServiceProcess, bus_env
+from tests.robot_support import eventually
 
 
 def run(args, broker, timeout=60, **env):
@@ -58,12 +59,11 @@ def test_service_waits_for_a_broker_that_is_not_there_yet(broker, client):
     broker.stop()
     fsm = ServiceProcess("fsm", broker.files).start()
     try:
-        try:
-            fsm.process.wait(3)
-            raise AssertionError(f"the service gave up without a broker:\n{fsm.output()}")
-        except subprocess.TimeoutExpired:
-            pass
-        assert "unreachable; retrying" in fsm.output()
+        # a busy machine takes seconds to import the service: wait for what it says, not a fixed time
+        retrying = eventually(lambda: "unreachable; retrying" in fsm.output() or fsm.process.poll() is not None,
+                              timeout_s=60, poll_s=0.1)
+        assert fsm.process.poll() is None, f"the service gave up without a broker:\n{fsm.output()}"
+        assert retrying, f"no retry said within 60 s:\n{fsm.output()}"
         broker.start()
         fsm.wait_online()
     finally:

@@ -66,6 +66,17 @@ class Wire:
         with self._lock:
             self.seen.append((msg.topic, msg.payload))
 
+    def wait_seen(self, kinds: set[str], timeout_s: float = 20.0) -> None:
+        """Until a message of every kind has come here too (this client gets them apart from the test's: a
+        suite run had the test's client get the error report and this one not yet), or the time is up (the
+        check then says which kind is missing)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            with self._lock:
+                if kinds <= {topic.rsplit("/", 1)[1] for topic, _ in self.seen}:
+                    return
+            time.sleep(0.05)
+
     def close(self) -> None:
         self._client.loop_stop()
         self._client.disconnect()
@@ -85,6 +96,11 @@ class Wire:
             problems += [f"{topic}: {e.message}" for e in check[kind].iter_errors(json.loads(payload))]
         assert not problems, "\n".join(problems[:20])
         return kinds
+
+
+SESSION_KINDS = {"status", "heartbeat", "result", "state", "mode_command", "teaching_progress", "error"}
+CELL_KINDS = {"robot_state", "robot_connection", "robot_command", "robot_result", "sim_status", "fingertip",
+              "marker", "camera", "preview"}
 
 
 def test_every_message_of_a_session_validates_against_the_asyncapi_document(start_service, client, broker,
@@ -107,10 +123,11 @@ def test_every_message_of_a_session_validates_against_the_asyncapi_document(star
                "command": "set_speed", "slots": {"value": float("nan")}, "source": "keyboard"}
         rec.bus.publish_raw(intent_topic, json.dumps(nan).encode()).wait_for_publish(5)
         rec.wait_for(ErrorReport, lambda e: "finite" in e.reason)
+        wire.wait_seen(SESSION_KINDS)
     finally:
         wire.close()
     kinds = wire.check()
-    assert {"status", "heartbeat", "result", "state", "mode_command", "teaching_progress", "error"} <= kinds, kinds
+    assert kinds >= SESSION_KINDS, kinds
 
 
 def test_the_robot_and_the_camera_publish_what_the_document_says(start_service, client, broker, tmp_path):
@@ -133,10 +150,10 @@ def test_the_robot_and_the_camera_publish_what_the_document_says(start_service, 
         assert moved.result(20).outcome is RobotOutcome.done
         rec.wait_for(FingertipPose, lambda f: f.tracking is TrackingState.tracked, timeout_s=30)
         rec.wait_for(SimulatorStatus, timeout_s=5)
+        wire.wait_seen(CELL_KINDS)
     finally:
         bridge.stop()
         sim.stop()
         wire.close()
     kinds = wire.check()
-    assert {"robot_state", "robot_connection", "robot_command", "robot_result", "sim_status", "fingertip",
-            "marker", "camera", "preview"} <= kinds, kinds
+    assert kinds >= CELL_KINDS, kinds
