@@ -59,3 +59,17 @@ def eventually(check, timeout_s: float = 1.0, poll_s: float = 0.002) -> bool:
             return False
         time.sleep(poll_s)
     return True
+
+
+def controller_wait(receive, seconds: float, during=None, guard_s: float = 60.0) -> None:
+    """Wait `seconds` of the controller's time (its RTDE timestamp), calling during() meanwhile: on a busy
+    machine the simulated controller falls behind the wall clock and catches up, so a motion's length follows
+    its time, not a wall-clock sleep. guard_s (wall) only ends a wait on a controller that stopped."""
+    end = receive.getTimestamp() + seconds
+    deadline = time.monotonic() + guard_s
+    while receive.getTimestamp() < end:
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"the controller's clock did not advance {seconds:g} s in {guard_s:g} s")
+        if during is not None:
+            during()
+        time.sleep(0.002)

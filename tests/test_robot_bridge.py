@@ -40,7 +40,7 @@ def robot(request, broker, client):
     robot = Robot(rec, broker.files, host, sim, bridge)
     yield robot
     robot.bridge.stop()
-    sim.stop()
+    robot.sim.stop()  # a test may have started another
 
 
 class Robot:
@@ -233,6 +233,23 @@ def test_a_lost_controller_is_reported_and_reconnected(robot, broker):
         robot.rec.wait_for(RobotState, lambda s: s.connected and s.program_running, timeout_s=20)
     finally:
         sim.stop()
+
+
+def test_a_command_given_while_the_controller_is_away_is_refused_at_once_and_not_run_when_it_is_back(robot):
+    """Sent while the controller is away, a move is answered then (not kept for a controller that may be back
+    in a second or an hour): refused, with why and 'give it again'; the controller back, the TCP has not
+    moved. (A command that waited in the bridge's own backlog: tests/test_robot_bridge_queue.py.)"""
+    start = robot.state(timeout_s=10).tcp_pose
+    robot.sim.stop()
+    robot.rec.wait_for(RobotState, lambda s: not s.connected, timeout_s=10)
+    move = robot.send({"kind": "move_to", "pose": shifted(start, dz=-0.05), "speed_mps": 0.1,
+                       "acceleration_mps2": 1.0})
+    result = robot.result(move, RobotOutcome.refused, RobotOutcome.accepted, timeout_s=30)
+    assert result.outcome is RobotOutcome.refused, result
+    assert "no robot connected" in result.detail and "give it again" in result.detail, result.detail
+    robot.sim = ServiceProcess("sim_robot", robot.files, env={"NOCODE_HOST": robot.host}).start()
+    robot.sim.wait_online()
+    assert np.allclose(robot.state(lambda s: s.program_running, timeout_s=20).tcp_pose, start, atol=1e-6)
 
 
 def test_a_joint_jog_turns_one_joint_and_stops_when_the_stream_goes_quiet(robot):

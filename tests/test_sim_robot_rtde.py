@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 
 from shared.poses import to_matrix, to_pose
 from testbed.harness import LocalBroker
-from tests.robot_support import clients, eventually, hang_guard, start_sim
+from tests.robot_support import clients, controller_wait, eventually, hang_guard, start_sim
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +40,7 @@ def offset(pose, dx=0.0, dy=0.0, dz=0.0):
 
 
 def settled(receive, n=3):
-    time.sleep(n / 125 + 0.01)
+    controller_wait(receive, n / 125)
     return receive.getActualTCPPose()
 
 
@@ -85,7 +85,7 @@ def test_path_with_blend_rounds_the_corner(rtde):
     samples = []
     with hang_guard():
         assert control.moveL([[*corner, 0.2, 1.0, 0.03], [*end, 0.2, 1.0, 0.0]], True)
-        deadline = time.monotonic() + 5
+        deadline = time.monotonic() + 30  # a guard: the move takes about 1 s of the controller's time
         while time.monotonic() < deadline:
             samples.append(receive.getActualTCPPose()[:3])
             if control.getAsyncOperationProgress() < 0 and np.allclose(samples[-1], end[:3], atol=1e-6):
@@ -124,10 +124,7 @@ def test_servol_that_only_turns_the_tool_keeps_the_tcp_in_place_however_bunched(
             X = X_start.copy()
             X[:3, :3] = Rotation.from_rotvec([0.1 * k, 0.0, 0.0]).as_matrix() @ X_start[:3, :3]
             control.servoL(to_pose(X), 0.5, 0.5, 1 / 125, 0.1, 300)
-            deadline = time.monotonic() + 0.3
-            while time.monotonic() < deadline:
-                seen.append(receive.getActualTCPPose())
-                time.sleep(0.004)
+            controller_wait(receive, 0.3, during=lambda: seen.append(receive.getActualTCPPose()))
         control.servoStop()
     seen = np.array(seen)
     turned = Rotation.from_matrix(to_matrix(seen[-1])[:3, :3] @ X_start[:3, :3].T).magnitude()
@@ -141,9 +138,9 @@ def test_speedl_moves_along_the_twist_until_speed_stop(rtde):
     start = receive.getActualTCPPose()
     with hang_guard():
         control.speedL([0.0, 0.0, 0.05, 0, 0, 0], 0.5, 0.0)
-        time.sleep(0.5)
+        controller_wait(receive, 0.5)
         control.speedStop()
-    time.sleep(0.2)
+    controller_wait(receive, 0.2)
     moved = np.subtract(settled(receive)[:3], start[:3])
     assert 0.01 < moved[2] < 0.03 and abs(moved[0]) < 1e-4 and abs(moved[1]) < 1e-4
     assert np.allclose(receive.getActualTCPSpeed(), 0, atol=1e-9)
@@ -156,7 +153,7 @@ def test_async_move_then_stopl_stops_short(rtde):
     with hang_guard():
         assert control.moveL(target, 0.2, 1.0, True)
         assert control.getAsyncOperationProgress() >= 0
-        time.sleep(0.4)
+        controller_wait(receive, 0.4)
         control.stopL(2.0)
     assert eventually(lambda: control.getAsyncOperationProgress() < 0)
     travelled = start[2] - settled(receive)[2]
@@ -239,7 +236,7 @@ def test_generated_urscript_runs_as_a_program_on_the_controller(rtde):
     with hang_guard():
         _send_script(host, text)
         assert eventually(control.isProgramRunning)
-        deadline = time.monotonic() + 10
+        deadline = time.monotonic() + 30  # a guard: the program takes about 1 s of the controller's time
         while control.isProgramRunning() and time.monotonic() < deadline:
             samples.append(receive.getActualTCPPose()[:3])
             time.sleep(0.004)

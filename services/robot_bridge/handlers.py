@@ -45,6 +45,12 @@ log = logging.getLogger(__name__)
 STREAMS = (ServoTo, Jog, JogJoint)
 
 
+def supersedes(newer: RobotCommand, older: RobotCommand) -> bool:
+    """A stream's next target replaces the one before it (as servoj and speedl do on the controller)."""
+    return (newer.command_id == older.command_id and isinstance(older.action, STREAMS)
+            and type(newer.action) is type(older.action))
+
+
 def make_backend(settings: RobotBridgeSettings) -> RobotBackend:
     if settings.backend not in BACKENDS:
         raise ConfigError(f"backend: {settings.backend!r} is not a robot backend (have: {', '.join(sorted(BACKENDS))})")
@@ -56,6 +62,7 @@ class RobotBridge:
         self.settings, self.bus = settings, bus
         self.backend = backend or make_backend(settings)
         self.commands: queue.Queue[RobotCommand] = queue.Queue(maxsize=1000)
+        self.next_command: RobotCommand | None = None  # taken from the queue, not executed yet
         self.estop = threading.Event()
         self.estop_reason = ""
         self.latch = settings.estop_latch_dir / f"{settings.cell}.estop"
@@ -134,7 +141,7 @@ class RobotBridge:
                     if self.active is not None or self.stream_kind is not None:
                         self._stop_motion(self.settings.safety.max_acceleration_mps2,
                                           "the main controller (fsm) went offline")
-                self._drain_commands(timeout=min(period, self.settings.safety.watchdog_s / 4))
+                self._drain_commands(timeout=min(period, self.settings.safety.watchdog_s / 4), until=next_state)
                 now = time.monotonic()
                 self._watch(now)
                 if now >= next_state:
@@ -158,7 +165,21 @@ class RobotBridge:
         except BackendUnavailable as exc:
             self._publish_link(RobotLink.broken, str(exc))
             self._publish_offline(str(exc))
-            self.stopping.wait(self.settings.reconnect_s)
+            self._refuse_while_offline(str(exc), self.settings.reconnect_s)
+
+    def _refuse_while_offline(self, reason: str, seconds: float) -> None:
+        """Until the next try to connect: every command is answered at once, not kept for a robot that may be
+        back in a second or an hour (its sender would hear nothing, and then a refusal for its age)."""
+        deadline = time.monotonic() + seconds
+        while not self.stopping.is_set() and (left := deadline - time.monotonic()) > 0:
+            cmd, self.next_command = self.next_command, None
+            if cmd is None:
+                try:
+                    cmd = self.commands.get(timeout=min(left, 0.1))  # and a stop of the bridge heard within 0.1 s
+                except queue.Empty:
+                    continue
+            self._result(cmd, RobotOutcome.refused, f"no robot connected ({reason}): give it again once the "
+                                                    "robot is back")
 
     def _disconnect(self) -> None:
         if self.connected:
@@ -214,22 +235,47 @@ class RobotBridge:
         self.stream_kind = None
         self.last_state = self.backend.state()
 
-    def _drain_commands(self, timeout: float) -> None:
+    def _next(self) -> RobotCommand | None:
         try:
-            cmd = self.commands.get(timeout=timeout)
+            return self.commands.get_nowait()
         except queue.Empty:
-            return
-        while True:
-            self._execute(cmd)
+            return None
+
+    def _drain_commands(self, timeout: float, until: float) -> None:
+        """The queued commands in order, until the queue is empty, an e-stop comes or `until` (monotonic, the
+        next state): a backlog keeps neither the state, the watchdog nor an e-stop waiting. A bridge behind its
+        stream (a busy machine) goes for the newest target queued, not every one of a second ago in turn."""
+        cmd, self.next_command = self.next_command, None
+        if cmd is None:
             try:
-                cmd = self.commands.get_nowait()
+                cmd = self.commands.get(timeout=timeout)
             except queue.Empty:
                 return
+        while True:
+            following, periods = self._next(), 1
+            while following is not None and supersedes(following, cmd):
+                cmd, following, periods = following, self._next(), periods + 1
+            self._execute(cmd, periods)
+            if following is None:
+                return
+            if self.estop.is_set() or time.monotonic() >= until:
+                self.next_command = following
+                return
+            cmd = following
 
-    def _execute(self, cmd: RobotCommand) -> None:
+    def _execute(self, cmd: RobotCommand, periods: int = 1) -> None:
+        """periods: how many of the stream's periods this target spans (the targets it replaced, plus one)."""
         action = cmd.action
         if self.estop.is_set() and not isinstance(action, ResetStop):
             self._result(cmd, RobotOutcome.refused, f"{self.estop_reason}; send reset_stop first")
+            return
+        age, limit = time.time() - cmd.header.stamp, self.settings.bus.command_max_age_s
+        if age > limit and not isinstance(action, StopMotion):
+            # fresh when it came, but it waited here (the robot's link was down, a backlog): not given now
+            self._result(cmd, RobotOutcome.refused, f"stamped {age:.1f} s ago, before the robot could take it (more "
+                                                    f"than bus.command_max_age_s, {limit:g} s): give it again")
+            if isinstance(action, STREAMS) and self.stream_kind is not None:
+                self._stop_motion(2.0, "stream stopped: its targets came too late")
             return
         if isinstance(action, ServoTo):
             # a servo target is judged against the TCP now: the last published state is up to a state period
@@ -241,7 +287,7 @@ class RobotBridge:
             return
         try:
             safety.check(self.settings.safety, action, state.tcp_pose,
-                         self.servo_target if self.stream_kind == "servo" else None)
+                         self.servo_target if self.stream_kind == "servo" else None, periods)
         except safety.Refusal as exc:
             self._result(cmd, RobotOutcome.refused, str(exc))
             if isinstance(action, STREAMS) and self.stream_kind is not None:

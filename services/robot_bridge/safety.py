@@ -27,8 +27,10 @@ def _speed(limits: SafetyLimits, speed: float, acceleration: float) -> None:
         raise Refusal(f"acceleration {acceleration:g} m/s² is above the limit of {limits.max_acceleration_mps2:g}")
 
 
-def check(limits: SafetyLimits, action, tcp_pose: Pose6 | None, servo_target: Pose6 | None = None) -> None:
-    """Refuse what breaks a limit; `servo_target`: the running servo stream's last target."""
+def check(limits: SafetyLimits, action, tcp_pose: Pose6 | None, servo_target: Pose6 | None = None,
+          periods: int = 1) -> None:
+    """Refuse what breaks a limit; `servo_target`: the running servo stream's last target, `periods` of the
+    stream before this one (more than one when the targets between were replaced unsent)."""
     if isinstance(action, MovePath):
         _speed(limits, action.speed_mps, action.acceleration_mps2)
         for i, wp in enumerate(action.waypoints):
@@ -45,7 +47,7 @@ def check(limits: SafetyLimits, action, tcp_pose: Pose6 | None, servo_target: Po
                               f"{limits.max_servo_step_m * 1000:.0f} mm): the stream jumped")
         if servo_target is not None:  # the speed the stream asks for: one target to the next, per period
             step = float(np.linalg.norm(np.subtract(action.pose[:3], servo_target[:3])))
-            if step / action.period_s > limits.max_tcp_speed_mps * 1.5:
+            if step / (action.period_s * periods) > limits.max_tcp_speed_mps * 1.5:
                 raise Refusal("servo target asks for more than the maximum TCP speed")
     elif isinstance(action, JogJoint):
         fastest = float(np.max(np.abs(action.speeds)))
