@@ -21,6 +21,7 @@ limits:
   max_speed_mps: 0.15
   max_angular_speed_rads: 0.6
   max_lead_m: 0.015       # the servo target never more than this ahead of the TCP (the bridge refuses 20 mm)
+  robot_state_max_age_s: 0.5  # an older robot state: the servo target is held until a newer one comes
 filter:                  # One Euro filter, and one-frame jumps of the palm (mis-detections)
   min_cutoff_hz: 1.0
   beta: 20.0

@@ -30,6 +30,7 @@ from shared.messages import (
     TeleopStatus,
     TrackingState,
 )
+from shared.robot_client import RobotClient
 from testbed.harness import ProcessCell, ServiceProcess
 from testbed.loopback import free_controller_host
 from testbed.vision import scenarios as S
@@ -106,7 +107,19 @@ class TeleopCell(ProcessCell):
         self.start(self.SERVICES, {"sim_robot": {"NOCODE_HOST": host},
                                    "robot_bridge": {"NOCODE_UR__HOST": host, "NOCODE_STATE_RATE_HZ": "50"},
                                    "teleop": self.teleop_env})
+        self._wait_robot_connected()
         return self
+
+    def _wait_robot_connected(self, timeout_s: float = 60.0) -> None:
+        """Until the bridge says the robot is connected: the bridge is online before its ur_rtde client is
+        (2 s later in a bench run), and a 'lock' before that is refused ('no robot connected')."""
+        bus = Bus(self.bus_settings, "cell1", "cli", persistent=False)
+        robot = RobotClient(bus)
+        bus.start(wait_s=10)
+        try:
+            robot.wait_state(timeout_s)
+        finally:
+            bus.close(publish_offline=False)
 
     def restart_teleop(self, env: dict[str, str]) -> None:
         """Another configuration of the teleop service (e.g. the rate law)."""

@@ -62,14 +62,15 @@ def test_the_hand_moves_the_robot_along_the_mapped_path_and_losing_it_stops_all(
     t, tcp = s.tcp()
     before = tcp[(t >= s.answered_at("teleoperation mode")) & (t <= s.answered_at("lock"))]
     assert len(before) > 10 and np.ptp(before[:, :3], axis=0).max() < 1e-4, "nothing moves before 'lock'"
-    path = frames_labelled(truth, "square")
+    path, held = frames_labelled(truth, "square"), frames_labelled(truth, "still")
     expected = expected_tcp(s, truth, R, TeleopSettings().position.gain, lock, [lock, *path])
-    executed = between(s, path[0], path[-1], after_s=0.3)[:, :3]
+    # to the end of the hand held still (1.5 s): a robot behind the hand (a busy machine) goes on along
+    # the hand's path to where it was held
+    executed = between(s, path[0], held[-1])[:, :3]
     d = polyline_distance(executed, expected)
     assert np.ptp(executed, axis=0).max() > 0.045, "the robot traced the 50 mm square"
     assert np.sqrt(np.mean(d ** 2)) < 0.005 and d.max() < 0.010, (np.sqrt(np.mean(d ** 2)), d.max())
-    held = frames_labelled(truth, "still")[20:]  # the filter settles within the first 0.66 s
-    still = between(s, held[0], held[-1])[:, :3]
+    still = between(s, held[-10], held[-1])[:, :3]  # once it caught up: at rest, no drift
     assert np.linalg.norm(still[-1] - still[0]) < 0.001, "a still hand leaves the robot still"
     assert (s.fsm[-1].mode, s.fsm[-1].sub_state) == (Mode.teleoperation, "unlocked"), "hand gone: unlocked"
     assert s.status[-1].locked is False and "say 'lock hand' again" in s.status[-1].detail
@@ -92,8 +93,7 @@ def test_an_axis_restriction_moves_only_that_axis(cell, recordings):
     recording, truth = square(recordings)
     # the square (camera x and y) maps to base y and z: with only y, z must not move
     s = cell.session(recording, truth, [("lock here", 5, "only y"), ("lock here", 20, "lock")])
-    path = frames_labelled(truth, "square")
-    during = between(s, path[0], path[-1], after_s=0.3)[:, :3]
+    during = between(s, frames_labelled(truth, "square")[0], frames_labelled(truth, "still")[-1])[:, :3]
     assert np.ptp(during[:, 1]) > 0.045 and np.ptp(during[:, 0]) < 0.0005 and np.ptp(during[:, 2]) < 0.0005
 
 
@@ -189,7 +189,6 @@ def test_a_robot_slowed_down_is_waited_for_not_sent_a_target_that_ends_the_strea
         robot.send({"kind": "speed_fraction", "fraction": 1.0}).result(10)
         bus.close(publish_offline=False)
     assert not any("ended the stream" in st.detail for st in s.status), [st.detail for st in s.status][-3:]
-    path = frames_labelled(truth, "square")
-    moved = between(s, path[0], path[-1], after_s=0.3)[:, :3]
+    moved = between(s, frames_labelled(truth, "square")[0], frames_labelled(truth, "still")[-1])[:, :3]
     assert np.ptp(moved, axis=0).max() > 0.008, "it followed, slowly"
     assert "say 'lock hand' again" in s.status[-1].detail and s.status[-1].locked is False

@@ -5,8 +5,16 @@ import numpy as np
 import pytest
 
 from services.teleop.config import HandFilter, TeleopSettings
-from services.teleop.control import Lock, PalmFilter, Ramp, Teleoperator, box_dead_zone, radial_dead_zone
+from services.teleop.control import (
+    Lock,
+    PalmFilter,
+    Ramp,
+    Teleoperator,
+    box_dead_zone,
+    radial_dead_zone,
+)
 from shared import poses
+from testbed.teleop import polyline_distance
 
 X_LOCK = poses.pose([0.5, -0.2, 0.4], [np.pi, 0, 0])
 P_LOCK = np.array([0.0, 0.1, 0.6])  # palm in the camera frame at lock
@@ -87,6 +95,51 @@ def test_the_ramp_interpolates_a_frame_and_keeps_to_the_speed_limit():
     ramp.retarget(far, now=0.0, duration=1 / 30)
     step = ramp.at(1.0, 0.008, max_speed=0.15, max_angular=1.0)
     assert step[0, 3] - halfway[0, 3] == pytest.approx(0.15 * 0.008)
+
+
+def test_the_lead_on_the_robot_slows_the_target_and_never_makes_it_step_back():
+    """The robot reports it is 15 mm behind the target (the limit) and then, from a report older than the
+    robot's motion, 30 mm behind: the target holds its distance, never jumps back toward the report (the
+    robot would follow that jump, or the bridge refuse it)."""
+    ramp = Ramp(X_LOCK)
+    far = X_LOCK.copy()
+    far[:3, 3] += [0.1, 0.0, 0.0]
+    ramp.retarget(far, now=0.0, duration=1 / 30)
+    p_tcp = X_LOCK[:3, 3].copy()
+    for tick in range(1, 40):  # the robot stays put: the target runs out to 15 mm ahead and waits there
+        ramp.at(tick * 0.008, 0.008, 0.15, 1.0, p_tcp, 0.015)
+    assert ramp.p_now[0] - p_tcp[0] == pytest.approx(0.015)
+    held = ramp.p_now.copy()
+    ramp.at(1.0, 0.008, 0.15, 1.0, p_tcp - [0.015, 0.0, 0.0], 0.015)  # a stale report, 30 mm behind the target
+    assert np.allclose(ramp.p_now, held), "no step forward, none back"
+    ramp.at(1.008, 0.008, 0.15, 1.0, p_tcp + [0.01, 0.0, 0.0], 0.015)  # the robot caught up: on by one step
+    assert ramp.p_now[0] - held[0] == pytest.approx(0.15 * 0.008)
+
+
+def test_a_target_held_back_goes_on_along_the_hands_path_through_its_corners():
+    """The hand goes 20 mm along x, then 20 mm along y, twice as fast as the speed cap lets the target
+    follow, and the robot reports where the target was 10 ticks before: the target goes through the corner,
+    not straight to the newest frame's position (which cut a traced square's corners)."""
+    ramp = Ramp(X_LOCK)
+    corners = [X_LOCK[:3, 3] + d for d in ([0.0, 0.0, 0.0], [0.02, 0.0, 0.0], [0.02, 0.02, 0.0])]
+    path, t = [], 0.0
+    for frame in range(1, 21):  # 2 mm a frame at 30 frames/s: 60 mm/s, against a cap of 30 mm/s
+        goal = X_LOCK.copy()
+        goal[:3, 3] = (corners[0] + [0.002 * frame, 0.0, 0.0] if frame <= 10
+                       else corners[1] + [0.0, 0.002 * (frame - 10), 0.0])
+        ramp.retarget(goal, now=t, duration=1 / 30)
+        for _ in range(4):
+            t += 1 / 120
+            p_robot = path[-10][0] if len(path) >= 10 else corners[0]
+            path.append((ramp.at(t, 1 / 120, 0.03, 1.0, p_robot, 0.01)[:3, 3].copy(), t))
+    for _ in range(400):  # the hand still: the target catches up
+        t += 1 / 120
+        path.append((ramp.at(t, 1 / 120, 0.03, 1.0, path[-10][0], 0.01)[:3, 3].copy(), t))
+    points = np.array([p for p, _ in path])
+    assert np.allclose(points[-1], corners[2], atol=1e-9), "it gets there"
+    assert polyline_distance(points, np.array(corners)).max() < 1e-9, "on the hand's path all the way"
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    assert steps.max() <= 0.03 / 120 + 1e-12, "within the speed cap"
 
 
 def test_a_one_frame_jump_is_not_followed_and_repeated_jumps_mean_lost():

@@ -71,7 +71,11 @@ class Limits(BaseModel):
     max_lead_m: float = Field(0.015, gt=0, le=0.1, description=(
         "The position servoed to is never farther than this from the TCP the robot last reported: a robot "
         "that falls behind (the speed slider, a reduced mode, a busy simulator) is waited for, not sent a "
-        "target the bridge refuses as a jump (its max_servo_step_m)."))
+        "target the bridge refuses as a jump (its max_servo_step_m). A target already farther (a report from "
+        "before the robot went on) slows or holds, never steps back."))
+    robot_state_max_age_s: float = Field(0.5, gt=0, le=5.0, description=(
+        "A robot state older than this (the bridge reports 25 times a second) says too little about where the "
+        "TCP is now: the servo target is held where it is until a newer one comes."))
 
 
 class HandFilter(BaseModel):

@@ -138,11 +138,17 @@ def _rotvec(q: np.ndarray) -> np.ndarray:
 
 class Ramp:
     """From one pose to the next over one camera frame period: the 125 Hz servo stream between 30 FPS hands.
-    Each step is capped (m and rad per second), so the robot stays inside its limits. Quaternions inside:
-    the stream asks for a pose every 8 ms, and scipy's per-call cost was a third of a core here."""
+    Each step is capped (m and rad per second), so the robot stays inside its limits. A target held back (the
+    speed cap, a robot that falls behind) goes on along the hand's path, through the frames' positions it has
+    not reached, not straight to the newest (which cut the square's corners by up to 12 mm on a busy
+    machine). Quaternions inside: the stream asks for a pose every 8 ms, and scipy's per-call cost was a
+    third of a core here."""
+
+    MAX_VIA = 300  # frames' positions kept to go through (10 s of a held-back target); the oldest are dropped
 
     def __init__(self, X_start: np.ndarray):
         self.p_now, self.q_now = X_start[:3, 3].copy(), Rotation.from_matrix(X_start[:3, :3]).as_quat()
+        self.via: list[np.ndarray] = []  # the frames' positions before p_from not yet reached, oldest first
         self.hold()
         self.t0, self.duration = 0.0, 1.0
 
@@ -155,7 +161,9 @@ class Ramp:
         return (*map(float, self.p_now), *map(float, _rotvec(self.q_now)))
 
     def retarget(self, X_to: np.ndarray, now: float, duration: float) -> None:
-        self.p_from, self.q_from = self.p_now.copy(), self.q_now.copy()
+        if float(np.linalg.norm(self.p_to - self.p_now)) > 1e-9:  # the last frame's position not reached
+            self.via = [*self.via, self.p_to][-self.MAX_VIA:]
+        self.p_from, self.q_from = self.p_to.copy(), self.q_now.copy()
         q_to = Rotation.from_matrix(X_to[:3, :3]).as_quat()
         self.p_to, self.q_to = X_to[:3, 3].copy(), q_to if np.dot(q_to, self.q_from) >= 0 else -q_to
         self.t0, self.duration = now, max(duration, 1e-3)
@@ -163,17 +171,31 @@ class Ramp:
     def hold(self) -> None:
         self.p_from = self.p_to = self.p_now.copy()
         self.q_from = self.q_to = self.q_now.copy()
+        self.via = []
 
-    def lead_at_most(self, p_robot: np.ndarray, max_lead: float) -> None:
-        """The position commanded now no farther than max_lead (m) from where the robot is (p_robot)."""
-        self.p_now = p_robot + clip_norm(self.p_now - p_robot, max_lead)
-
-    def at(self, now: float, dt: float, max_speed: float, max_angular: float) -> np.ndarray:
+    def at(self, now: float, dt: float, max_speed: float, max_angular: float,
+           p_robot: np.ndarray | None = None, max_lead: float = np.inf) -> np.ndarray:
+        """The pose commanded now, on from the last by at most max_speed * dt along the path. p_robot: where
+        the robot says it is; the target then goes no farther than max_lead (m) from it, or than it was if that
+        was farther (a report from before the robot went on, a robot that fell behind): it slows down or
+        stops, never steps back or jumps, which the robot would follow."""
         s = float(np.clip((now - self.t0) / self.duration, 0.0, 1.0))
         p_goal = (1 - s) * self.p_from + s * self.p_to
+        radius = np.inf if p_robot is None else max(max_lead, float(np.linalg.norm(self.p_now - p_robot)))
+        budget = max_speed * dt
+        while True:  # through the via points, then toward the goal, as far as the budget and the lead let it
+            q = self.via[0] if self.via else p_goal
+            step = _step_within(self.p_now, q, budget, p_robot, radius)
+            if step is not None:
+                self.p_now = step
+                break
+            budget -= float(np.linalg.norm(q - self.p_now))  # there, with budget to spare
+            self.p_now = q.copy()
+            if not self.via:
+                break
+            self.via.pop(0)
         q_goal = (1 - s) * self.q_from + s * self.q_to  # neighbouring frames: nlerp is slerp
         q_goal = q_goal / np.linalg.norm(q_goal)
-        self.p_now = self.p_now + clip_norm(p_goal - self.p_now, max_speed * dt)
         turn = _rotvec(_qmul(q_goal, _conj(self.q_now)))
         angle, limit = float(np.linalg.norm(turn)), max_angular * dt
         if angle > limit:
@@ -182,3 +204,20 @@ class Ramp:
             q_goal = _qmul(np.array([*(axis * np.sin(half)), np.cos(half)]), self.q_now)
         self.q_now = q_goal / np.linalg.norm(q_goal)
         return self.X_now
+
+
+def _step_within(p: np.ndarray, q: np.ndarray, budget: float, centre: np.ndarray | None,
+                 radius: float) -> np.ndarray | None:
+    """From p toward q by at most `budget` (m), and no farther than `radius` from `centre` (p itself is
+    within it): the point reached, or None when q is reached within both."""
+    v = q - p
+    length = float(np.linalg.norm(v))
+    if length < 1e-12:
+        return None
+    u = v / length
+    reach = budget
+    if centre is not None and np.isfinite(radius):  # where the segment leaves the ball: |p - c + f u| = r
+        w = p - centre
+        b = float(np.dot(u, w))
+        reach = min(reach, -b + float(np.sqrt(max(b * b - (float(np.dot(w, w)) - radius * radius), 0.0))))
+    return None if reach >= length else p + u * max(reach, 0.0)

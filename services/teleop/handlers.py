@@ -266,10 +266,13 @@ class TeleopService(ModeService):
                 twist = self.control.twist(self.anchor, p_hand, motion is TeleopMotion.rotation, self.axes)
                 self._send(Jog(twist=tuple(twist), acceleration_mps2=self.settings.rate.jog_acceleration_mps2))
         else:
-            self.ramp.at(now, period, limits.max_speed_mps, limits.max_angular_speed_rads)
             state = self.robot.state
-            if state is not None and state.connected and state.tcp_pose:
-                self.ramp.lead_at_most(np.asarray(state.tcp_pose[:3]), limits.max_lead_m)
+            # the lead is measured from where the robot last said it was; a report older than the limit says too
+            # little (the robot may have gone on): the target stays where it was until a newer one comes
+            if state is not None and state.connected and state.tcp_pose \
+                    and time.time() - state.header.stamp <= limits.robot_state_max_age_s:
+                self.ramp.at(now, period, limits.max_speed_mps, limits.max_angular_speed_rads,
+                             np.asarray(state.tcp_pose[:3]), limits.max_lead_m)
             self._send(ServoTo(pose=self.ramp.pose6(), period_s=period, lookahead_s=self.settings.servo_lookahead_s,
                                gain=self.settings.servo_gain))
 

@@ -3,7 +3,9 @@
 
 teleop.hand_to_command_p95_ms   camera frame arrival (vision_teleop) → robot command received from the broker
 teleop.camera_p95_ms, teleop.palm_to_command_p95_ms   the same in two: the camera service, then teleop + broker
-teleop.tracking_rms_mm          position law: executed TCP path vs gain × the mapped true hand path
+teleop.tracking_rms_mm          position law: executed TCP path vs gain × the mapped true hand path, both ways
+                                (each executed TCP to the expected path, each expected point to the executed
+                                path: a robot that stops short scores the part it did not go)
 teleop.stop_after_loss_ms       the hand leaves the view while moving → TCP speed below 1 mm/s
 teleop.still_drift_mm           TCP displacement over 10 s of a still, locked hand
 teleop.rate_*                   the same for the rate law, which is not the default: it cannot follow a path
@@ -40,13 +42,15 @@ def _window(s: Session, first: int, last: int, after_s: float = 0.0):
 
 
 def measure(s: Session, truth: dict) -> dict[str, float]:
+    if s.locked_at is None:  # nothing to measure: say why instead of scoring a robot that never moved
+        raise RuntimeError(f"the session never locked: {s.status[-1].detail if s.status else 'no teleop status'}")
     out = {}
     said = next(f for f, p, *_ in s.said if p == "lock")
     circle = _frames(truth, "circle")
     gain = TeleopSettings().position.gain
     expected = expected_tcp(s, truth, TeleopSettings().mapping.R_base_teleopcam, gain, said, [said, *circle])
     _, tcp, _ = _window(s, circle[0], circle[-1], after_s=0.3)
-    d = polyline_distance(tcp[:, :3], expected)
+    d = np.concatenate([polyline_distance(tcp[:, :3], expected), polyline_distance(expected, tcp[:, :3])])
     out["tracking_rms_mm"] = float(np.sqrt(np.mean(d ** 2)) * 1000)
     still = _frames(truth, "still")
     t, tcp, _ = _window(s, still[0], still[-1])
