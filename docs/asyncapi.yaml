@@ -946,8 +946,14 @@ components:
             type: array
           - type: 'null'
           default: null
-          description: Along the finger, across it, up.
+          description: 'The offset across the camera''s ray to the fingertip: along the finger, across it, up.'
           title: Offset Finger Mm
+        along_ray_mm:
+          default: 0.0
+          description: 'The offset along the camera''s ray to the fingertip (negative: toward the camera), applied
+            along each point''s own ray.'
+          title: Along Ray Mm
+          type: number
         samples:
           default: 0
           minimum: 0

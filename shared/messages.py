@@ -261,7 +261,11 @@ class CalibrationResult(Message):
     user: str
     ok: bool
     reason: str = ""
-    offset_finger_mm: Vec3 | None = Field(None, description="Along the finger, across it, up.")
+    offset_finger_mm: Vec3 | None = Field(None, description=(
+        "The offset across the camera's ray to the fingertip: along the finger, across it, up."))
+    along_ray_mm: float = Field(0.0, description=(
+        "The offset along the camera's ray to the fingertip (negative: toward the camera), applied along each "
+        "point's own ray."))
     samples: int = Field(0, ge=0)
     residual_mm: float = Field(0.0, ge=0)
 

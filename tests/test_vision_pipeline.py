@@ -116,7 +116,7 @@ def run_through(recording, calibrate_label: str | None = None):
         truth = recording.frame(frame.number)
         obs = pipeline.process(frame)
         if truth["label"] == calibrate_label and obs.tracking is TrackingState.tracked and obs.p_target_raw is not None:
-            calibrator.add(obs.p_target_raw, obs.direction_target)
+            calibrator.add(obs.p_target_raw, obs.direction_target, obs.p_target_camera)
         elif calibrate_label and calibrator.offsets and pipeline.profile.samples == 0:
             pipeline.profile = calibrator.finish()
         seen.append((truth, obs))

@@ -4,10 +4,14 @@ recorder command round-tripping a stream bit-exact."""
 import json
 import subprocess
 import sys
+import time
 
 import numpy as np
+import pyrealsense2 as rs
 
 from services.vision.recording import read_raw, stream_geometry
+from shared.camera.config import FilterConfig, SourceConfig
+from shared.camera.source import RealSenseSource
 from shared.config import REPO_ROOT
 from testbed.vision import scenarios as S
 from testbed.vision.synthetic import CameraModel
@@ -28,6 +32,39 @@ def test_synthetic_recording_plays_back_with_the_device_geometry(tmp_path):
     assert 650 < np.median(hand_depth_mm) < 800, "depth agrees with a table 0.72 m below the camera"
     truth = json.loads(rec.path.with_suffix(".truth.json").read_text())
     assert truth["frames"][5]["p_target"] == [0.0, -0.06, 0.012] and truth["frames"][0]["p_target"] is None
+
+
+def frame_numbers(config: SourceConfig) -> list[int]:
+    """The frame numbers the camera source gives, to the recording's end."""
+    source = RealSenseSource(config, FilterConfig())
+    source.open()
+    try:
+        return [frame.number for frame in source.frames()]
+    finally:
+        source.close()
+
+
+def test_a_recording_played_late_is_waited_for_not_played_again_from_its_start(tmp_path):
+    """A recording's next frame later than source.timeout_s (here always: 1 ms against 33 ms a frame) is late,
+    not lost: every frame comes once, in order, and the recording ends."""
+    rec = make(tmp_path / "late.db3", S.absent(8))
+    assert frame_numbers(SourceConfig(path=rec.path, real_time=True, timeout_s=0.001)) == list(range(1, 9))
+
+
+def test_a_recording_started_by_a_starved_process_plays_every_frame_once_from_its_first(tmp_path, monkeypatch):
+    """Not in real time (the e2e cell's teaching camera): the process stalls for 0.3 s right after the
+    pipeline starts, as a busy machine makes it. No frame may play at the recording's pace meanwhile and come
+    again after (a taught task once saw 'frame 1 came after frame 3')."""
+
+    class StarvedAtStart(rs.pipeline):
+        def start(self, *args):
+            profile = super().start(*args)
+            time.sleep(0.3)
+            return profile
+
+    rec = make(tmp_path / "starved.db3", S.absent(20))
+    monkeypatch.setattr(rs, "pipeline", StarvedAtStart)
+    assert frame_numbers(SourceConfig(path=rec.path, real_time=False)) == list(range(1, 21))
 
 
 def test_recorder_round_trips_a_stream_bit_exact(tmp_path):

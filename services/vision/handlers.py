@@ -93,7 +93,7 @@ class VisionService:
             if self._calibration_ends is None:
                 self._calibration_ends = obs.stamp_s + self.settings.calibration.duration_s
             if obs.tracking is TrackingState.tracked and obs.p_target_raw is not None:
-                cal.add(obs.p_target_raw, obs.direction_target)
+                cal.add(obs.p_target_raw, obs.direction_target, obs.p_target_camera)
             elapsed_enough = obs.stamp_s >= self._calibration_ends
             # a slow machine drops frames: keep collecting (up to 5x the duration) until there are enough
             gave_up = obs.stamp_s >= self._calibration_ends + 4 * self.settings.calibration.duration_s
@@ -111,6 +111,7 @@ class VisionService:
         self.pipeline.profile = profile
         self.bus.publish(topics.CALIBRATION, CalibrationResult(
             user=profile.user, ok=True, offset_finger_mm=tuple(1000 * v for v in profile.offset_finger_m),
+            along_ray_mm=1000 * profile.along_ray_m,
             samples=profile.samples, residual_mm=profile.residual_mm))
 
     # ---- frames (camera thread) ----------------------------------------------------------------------

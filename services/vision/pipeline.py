@@ -36,6 +36,7 @@ class FingertipObservation:
     marker: MarkerObservation
     landmarks: HandLandmarks | None
     p_target_raw: np.ndarray | None = None  # before the finger offset, for calibration
+    p_target_camera: np.ndarray | None = None  # the camera's origin in the target frame (with p_target_raw)
     timings_ms: dict[str, float] = field(default_factory=dict)
 
 
@@ -79,10 +80,11 @@ class FingertipPipeline:
         if p_camera is not None and X_camera_target is not None:
             X_target_camera = poses.inverse(X_camera_target)
             obs.p_target_raw = poses.apply(X_target_camera, p_camera)
+            obs.p_target_camera = X_target_camera[:3, 3]
             if self._direction_camera is not None:
                 obs.direction_target = X_target_camera[:3, :3] @ self._direction_camera
                 obs.rvec_target = rotation_between(Z_AXIS, obs.direction_target).as_rotvec()
-            obs.p_target = self.profile.apply(obs.p_target_raw, obs.direction_target)
+            obs.p_target = self.profile.apply(obs.p_target_raw, obs.direction_target, obs.p_target_camera)
         timings["geometry"] = (time.perf_counter() - t) * 1000
         timings["filters"] = frame.filter_s * 1000  # within the others: depth is processed when first read
         obs.timings_ms = timings

@@ -12,7 +12,6 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from datetime import timedelta
 from functools import partial
 from typing import Protocol
 
@@ -77,16 +76,13 @@ def _intrinsics(profile: rs.video_stream_profile) -> Intrinsics:
 
 
 def start_playback(pipeline: rs.pipeline, config: rs.config, real_time: bool) -> rs.pipeline_profile:
-    """Start a recording's playback from its first frame. The pipeline starts playing in real time at once,
-    so frames can be dropped before set_real_time(False) lands: pause, switch, rewind, resume."""
-    profile = pipeline.start(config)
-    playback = profile.get_device().as_playback()
+    """Start a recording's playback from its first frame. Not in real time: the device is switched before
+    the pipeline starts it (pipeline.start plays the device config.resolve made), so no frame plays at the
+    recording's pace first. Pausing after the start did not do that: a process starved for a moment there
+    had frames queued that the rewind then played again (frames 8, 8, 1, 2, … after a 0.5 s delay)."""
     if not real_time:
-        playback.pause()
-        playback.set_real_time(False)
-        playback.seek(timedelta(0))
-        playback.resume()
-    return profile
+        config.resolve(rs.pipeline_wrapper(pipeline)).get_device().as_playback().set_real_time(False)
+    return pipeline.start(config)
 
 
 class DepthPostProcessing:
@@ -171,8 +167,12 @@ class RealSenseSource:
             except RuntimeError as exc:
                 raise CameraError(f"{self.description}: {exc}") from None
             if not ok:
-                if self.playback is not None and self.playback.current_status() == rs.playback_status.stopped:
-                    return  # end of the recording
+                if self.playback is not None:
+                    if self.playback.current_status() == rs.playback_status.stopped:
+                        return  # end of the recording
+                    # late, not lost (a starved process): reopening it, as a lost camera is, would play it again
+                    # from its first frame
+                    continue
                 raise CameraStalled(f"{self.description}: no frame for {self.cfg.timeout_s:g} s")
             yield self._frame(frameset, time.perf_counter())
 

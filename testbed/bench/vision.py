@@ -63,7 +63,7 @@ def _run(path: Path, tracker, profile: FingerProfile, filters: FilterConfig, cal
         label = truth[frame.number - 1]["label"]
         if (calibrate and label == "calibrate" and obs.tracking is TrackingState.tracked
                 and obs.p_target_raw is not None):
-            calibrator.add(obs.p_target_raw, obs.direction_target)
+            calibrator.add(obs.p_target_raw, obs.direction_target, obs.p_target_camera)
         rows.append((truth[frame.number - 1], obs, time.perf_counter() - t0))
     source.close()
     return rows, (calibrator.finish() if calibrate else profile)
