@@ -276,3 +276,70 @@ def test_a_misheard_command_of_another_state_is_refused_by_its_name_with_the_way
     assert "'end spline' is not available in idle" in u.reason, u.reason
     assert nlu.understand("and spline.", 0.9, TEACHING | {C.end}).command is C.end  # where it is allowed, obeyed
     assert nlu.understand("and spline the weather", 0.9, idle).reason.endswith("is not a command: please repeat")
+
+
+class Recogniser:
+    """The recogniser's side of closest(): the phrase it would pick, and the phrases it was asked about."""
+
+    def __init__(self, pick: str | None):
+        self.pick, self.asked = pick, []
+
+    def __call__(self, phrases):
+        self.asked.append(phrases)
+        return self.pick if self.pick in phrases else None
+
+
+def test_what_is_no_command_is_asked_back_as_the_phrase_the_recogniser_scores_close_to_it(nlu):
+    recogniser = Recogniser("take point")
+    u = nlu.understand("Tate boy.", 0.3, TEACHING, closest=recogniser)
+    assert (u.outcome, u.command, u.normalised) == (Outcome.confirm, C.take_point, "tate boy")
+    assert u.reason == "did you mean 'take point'? say 'yes' or 'no'"
+    assert (nlu.understand("yes", 0.9, TEACHING).outcome, nlu.pending) == (Outcome.intent, None)
+    asked = recogniser.asked[0]
+    assert "take point" in asked and "delete last" in asked, "every phrase of the allowed commands"
+    assert "teaching mode" not in asked, "only the allowed commands"
+    assert not any(p.startswith(("set speed", "load")) for p in asked), "no phrase that needs a number or name"
+    assert "set speed" not in nlu.closest_candidates(PLAYBACK) and "dry run" in nlu.closest_candidates(PLAYBACK)
+
+
+def test_a_close_phrase_is_asked_back_but_stop_is_obeyed_at_once(nlu):
+    u = nlu.understand("Ply.", 0.9, PLAYBACK, closest=Recogniser("play"))
+    assert (u.outcome, u.command) == (Outcome.confirm, C.play) and "did you mean 'play'" in u.reason
+    nlu.forget_question()
+    u = nlu.understand("Stahp.", 0.9, PLAYBACK, closest=Recogniser("stop"))
+    assert (u.outcome, u.command) == (Outcome.intent, C.stop), "stop is never asked back"
+
+
+def test_the_recogniser_is_not_asked_about_a_command_an_answer_or_what_it_finds_no_phrase_close_to(nlu):
+    recogniser = Recogniser("delete")
+    assert nlu.understand("Take point.", 0.9, TEACHING, closest=recogniser).command is C.take_point
+    assert nlu.understand("playback mode", 0.9, TEACHING, closest=recogniser).command is C.playback_mode, \
+        "a command of another state is refused by its name"
+    assert nlu.understand("delete", 0.9, TEACHING).outcome is Outcome.confirm
+    u = nlu.understand("Yeah, sure.", 0.9, TEACHING, closest=recogniser)
+    assert u.outcome is Outcome.rejected, "a garbled answer is not turned into a command"
+    assert recogniser.asked == []
+    for heard, pick in (("set blend i made the digger", "help"), ("why i did that", "stop")):
+        u = nlu.understand(heard, 0.9, PLAYBACK, closest=Recogniser(pick))
+        assert (u.outcome, u.command) == (Outcome.rejected, None), f"'{pick}' is not what '{heard}' looks like"
+    nobody = Recogniser(None)
+    u = nlu.understand("the coffee machine is broken", 0.9, TEACHING, closest=nobody)
+    assert (u.outcome, u.command) == (Outcome.rejected, None) and nobody.asked
+
+
+@pytest.mark.parametrize("heard", ["Stop, or not.", "stop robot, save the robot.", "Okay, stop. And install that.",
+                                   "Stop! You can see the end."])
+def test_a_stop_heard_first_is_obeyed_whatever_the_noise_made_of_the_rest(nlu, heard):
+    u = nlu.understand(heard, 0.3, TELEOP)
+    assert (u.outcome, u.command) == (Outcome.intent, C.stop), heard
+
+
+@pytest.mark.parametrize("heard,allowed", [
+    ("can you stop by later", PLAYBACK),  # stop in another sense, not a clause of its own
+    ("Stop by later, will you?", PLAYBACK),
+    ("Home, then teaching mode.", TEACHING),  # only stop is taken from part of an utterance
+    ("Stop, or not.", IDLE),  # nothing to stop: the usual refusal
+])
+def test_only_a_stop_phrase_as_the_first_clause_is_taken_from_part_of_an_utterance(nlu, heard, allowed):
+    u = nlu.understand(heard, 0.9, allowed)
+    assert u.outcome is Outcome.rejected and u.command is not C.stop, (heard, u)

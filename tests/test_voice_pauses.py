@@ -96,6 +96,9 @@ class CountingWhisper:
         self.audio.append(np.array(audio))
         return self.whisper.transcribe(audio, expected, quick)
 
+    def closest(self, heard, phrases):
+        return self.whisper.closest(heard, phrases)
+
 
 @pytest.fixture(scope="module")
 def counting():

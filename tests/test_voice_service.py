@@ -133,6 +133,70 @@ def test_what_the_spliced_window_would_not_take_is_decided_on_the_whole_window(a
     assert quiet.no_speech or not quiet.text, quiet
 
 
+class RecognitionSpy(EncoderSpy):
+    """EncoderSpy that also keeps the no-speech probability of each decoding."""
+
+    def __init__(self, model):
+        super().__init__(model)
+        self.no_speech = []
+
+    def generate(self, *args, **kwargs):
+        results = self.model.generate(*args, **kwargs)
+        self.no_speech += [r.no_speech_prob for r in results]
+        return results
+
+
+def test_the_spliced_window_decides_up_to_its_own_no_speech_limit(audio_dir, whisper):
+    """A short command ("stop" by a tuning voice) reads a higher no-speech probability on the spliced window
+    than on the whole one: up to engine.spliced_no_speech_max it is heard there, above it the whole window
+    decides (and hears the same "stop", 400-650 ms later on the tuning clips)."""
+    from testbed.bench.voice import allowed_sets
+
+    allowed = allowed_sets()["stop"]
+    nlu = Understander(load_vocabulary(), 0.5)
+    samples = spoken("stop", audio_dir, voice=("flite", "kal", 1.0))
+    (utterance,) = Endpointer(VadConfig()).utterances(frames_of(samples))
+    defaults = whisper.cfg
+
+    def heard(**limits) -> RecognitionSpy:
+        spy = whisper.model.model = RecognitionSpy(whisper.model.model)
+        whisper.cfg = defaults.model_copy(update=limits)
+        try:
+            transcript = whisper.transcribe(utterance.audio, nlu.expected_phrases(allowed))
+        finally:
+            whisper.model.model, whisper.cfg = spy.model, defaults
+        understood = nlu.understand(transcript.text, transcript.confidence, allowed)
+        assert (understood.outcome, understood.command) == (Outcome.intent, Command.stop), transcript
+        return spy
+
+    spliced = heard()
+    assert len(spliced.frames) == 1 and spliced.frames[0] < 3000, spliced.frames  # with the defaults
+    no_speech = spliced.no_speech[0]  # about 0.6 for this clip: under spliced_no_speech_max (0.75)
+    assert len(heard(spliced_no_speech_max=no_speech + 0.05).frames) == 1
+    assert heard(spliced_no_speech_max=no_speech - 0.05).frames[-1] == 3000  # the whole window decided
+
+
+@pytest.mark.parametrize("said,heard_before,command", [("only z", "but only z", Command.only_z),
+                                                       ("y axis", "and y axis", Command.only_y)])
+def test_what_whisper_transcribes_as_no_command_is_the_allowed_phrase_its_decoder_scores_close(
+        audio_dir, whisper, said, heard_before, command):
+    """Clean speech by a tuning voice (flite kal) that Whisper transcribes with a word too many: the decoder
+    scores the state's phrases on the same audio and the said one comes out, nearly as likely: asked back."""
+    from testbed.bench.voice import allowed_sets
+
+    allowed = allowed_sets()[command.value]
+    nlu = Understander(load_vocabulary(), 0.5)
+    samples = spoken(said, audio_dir, voice=("flite", "kal", 1.0))
+    (utterance,) = Endpointer(VadConfig()).utterances(frames_of(samples))
+    transcript = whisper.transcribe(utterance.audio, nlu.expected_phrases(allowed))
+    assert nlu.normalise(transcript.text) == heard_before, transcript
+    assert nlu.understand(transcript.text, transcript.confidence, allowed).command is None, "no command as heard"
+    understood = nlu.understand(transcript.text, transcript.confidence, allowed,
+                                closest=lambda phrases: whisper.closest(transcript, phrases))
+    assert (understood.outcome, understood.command) == (Outcome.confirm, command), transcript
+    assert understood.reason.startswith(f"did you mean '{load_vocabulary().spoken(command)}'")
+
+
 def voice_env(path, **extra):
     return {"NOCODE_AUDIO__KIND": "file", "NOCODE_AUDIO__PATH": str(path), **extra}
 

@@ -116,6 +116,10 @@ class EngineConfig(BaseModel):
     language: str | None = Field(None, description="What Whisper listens for; None: the vocabulary's language.")
     no_speech_max: float = Field(0.6, ge=0, le=1, description="Whisper's no-speech probability above which "
                                                               "an utterance is noise.")
+    spliced_no_speech_max: float = Field(0.75, ge=0, le=1, description=(
+        "spliced: the no-speech probability above which the whole window decides. A short command reads higher "
+        "on the spliced window than on the whole one (tuning voices: 'stop', 'switch', 'end', 'lock on', 'go "
+        "home' at 0.60-0.72, each heard the same on the whole window, 400-650 ms later; chatter at 0.91)."))
     window: EncoderWindow = Field(EncoderWindow.auto, description=(
         "Whisper reads 30 s windows. spliced: its encoder reads the utterance and encoder_silence_s of silence "
         "after it, and the rest of the window is silence's encoding, made once; what that would not take (a "
@@ -125,6 +129,11 @@ class EngineConfig(BaseModel):
     encoder_silence_s: float = Field(8.0, ge=0.2, le=25, description=(
         "spliced: the silence encoded with the utterance, the first half of which keeps that encoding "
         "(tuning voices: 4 s 176 ms p50 and 6 of 240 decoded again, 8 s 213 ms and 2, 12 s 254 ms and 2)."))
+    closest_margin: float = Field(5.0, ge=0, description=(
+        "Whisper: a transcript that is no command is asked back as the allowed phrase the decoder scores highest "
+        "on the same audio (\"did you mean 'only z'?\"; 'stop' is obeyed at once) when that phrase's log "
+        "probability is at most this far below the transcript's and it looks like the transcript; chatter "
+        "mostly scores far lower. 0: only a phrase as likely as the transcript."))
     pronunciations: dict[str, str] = Field(
         default_factory=lambda: {"teleoperation": "T EH L AH AA P ER EY SH AH N"},
         description="pocketsphinx: words its dictionary lacks, in CMU phones.")

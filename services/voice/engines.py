@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
@@ -26,6 +26,8 @@ class Transcript:
     confidence: float  # 0-1, the engine's own
     no_speech: bool = False
     decided: bool = True  # False: a quick guess left it to the utterance's final recognition
+    # what a recogniser that can score given phrases on the same audio keeps for it (see Recognizer.closest)
+    scoring: object | None = field(default=None, repr=False, compare=False)
 
 
 class Recognizer(Protocol):
@@ -34,6 +36,17 @@ class Recognizer(Protocol):
     def transcribe(self, audio: np.ndarray, expected: list[str] | None = None, quick: bool = False) -> Transcript:
         """`expected`: the phrases that make sense now (the current state's commands), as a hint. `quick`: a
         guess, which may leave what its fast path cannot decide undecided (the utterance may still go on)."""
+
+    def closest(self, heard: Transcript, phrases: list[str]) -> str | None:
+        """Of `phrases`, the one the recogniser itself finds the audio of `heard` most likely to say, if it finds
+        it nearly as likely as what it transcribed; None when nothing is that close (chatter) or it cannot
+        score phrases."""
+
+
+@dataclass(frozen=True)
+class _Scoring:
+    encoding: np.ndarray  # the utterance's encoder output, (1, frames, width), what follows it cut off
+    ids: list[int]  # the tokens of its transcript
 
 
 def command_prompt(phrases: list[str], heading: str) -> str:
@@ -53,6 +66,7 @@ class WhisperEngine:
     name = "whisper"
     FRAMES_PER_S = 100  # mel frames; the encoder halves them
     WINDOW_FRAMES = 3000
+    MIN_SCORED_FRAMES = 200  # encoder frames (4 s) a phrase is scored on at least
     LOOP_TOKENS, LOOP_TOKENS_PER_S = 12, 8  # what an utterance's transcript can hold: tokens, and more per second
 
     def __init__(self, cfg: EngineConfig, vocabulary: Vocabulary):
@@ -131,7 +145,7 @@ class WhisperEngine:
             return_no_speech_prob=True, suppress_blank=True, suppress_tokens=self._suppressed)[0]
         ids = result.sequences_ids[0]
         text = tokenizer.decode(ids).strip()
-        if len(ids) >= most or not text or result.no_speech_prob > self.cfg.no_speech_max:
+        if len(ids) >= most or not text or result.no_speech_prob > self.cfg.spliced_no_speech_max:
             # the spliced window is the fast path for speech; what it would not take is decided on the whole
             # window: a loop, more than the audio can hold ("get, get, get, ...", made of a short word now and
             # then: 2 of 240 tuning clips), or no speech heard. Not for a guess: the recogniser cannot be
@@ -140,7 +154,36 @@ class WhisperEngine:
                 return Transcript(text, 0.0, decided=False)
             return self._transcribe_window(samples, prompt)
         logprob = result.scores[0] * len(ids) / (len(ids) + 1)  # faster-whisper's average log probability
-        return Transcript(text, math.exp(logprob))
+        # phrases are scored on the utterance and 1 s after it: on the whole window the decoder costs 4-5 times
+        # as much (measured on tuning clips)
+        scored = min(window.shape[1], max(self.MIN_SCORED_FRAMES, (speech + self.FRAMES_PER_S) // 2))
+        return Transcript(text, math.exp(logprob), scoring=_Scoring(window[:, :scored], list(ids)))
+
+    def closest(self, heard: Transcript, phrases: list[str]) -> str | None:
+        """Every phrase is scored by the decoder on the utterance's encoding, as Whisper writes it (" Take
+        point."): the sum of its tokens' log probabilities, against the same for the transcript. The best phrase
+        counts if it is at most engine.closest_margin below the transcript."""
+        scoring = heard.scoring
+        if not phrases or not isinstance(scoring, _Scoring):
+            return None
+        scores = self.phrase_scores(scoring, phrases)
+        best = int(np.argmax(scores[:-1]))
+        return phrases[best] if scores[best] - scores[-1] >= -self.cfg.closest_margin else None
+
+    def phrase_scores(self, scoring: _Scoring, phrases: list[str]) -> list[float]:
+        """The phrases' log probabilities on the encoding, and last the transcript's, in one batch."""
+        from faster_whisper.transcribe import get_ctranslate2_storage
+
+        tokenizer = self._tokenizer
+        # no end of text token: align() gives it probability 0 after any text (log 1e-30 for every sequence,
+        # measured), so it only added the same constant to every score
+        sequences = [tokenizer.encode(" " + p[:1].upper() + p[1:] + ".") for p in phrases]
+        sequences.append(list(scoring.ids))
+        batch = np.ascontiguousarray(np.repeat(scoring.encoding, len(sequences), axis=0))
+        results = self.model.model.align(get_ctranslate2_storage(batch),
+                                         list(tokenizer.sot_sequence) + [tokenizer.no_timestamps], sequences,
+                                         2 * scoring.encoding.shape[1])
+        return [float(np.sum(np.log(np.maximum(r.text_token_probs, 1e-30)))) for r in results]
 
 
 class PocketsphinxEngine:
@@ -192,6 +235,9 @@ class PocketsphinxEngine:
         # measured: accepting partial agreement let 50 of 126 chatter and noise clips through; a command
         # counts only when the free decoding heard every one of its words
         return Transcript(commanded, agreement, no_speech=agreement < 1.0)
+
+    def closest(self, heard: Transcript, phrases: list[str]) -> str | None:
+        return None  # the grammar search already chose among the phrases
 
 
 def make_recognizer(cfg: EngineConfig, vocabulary: Vocabulary) -> Recognizer:

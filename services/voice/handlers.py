@@ -156,7 +156,7 @@ class VoiceService:
         if transcript.no_speech or not transcript.text:
             return None  # noise: nothing to show
         understood = self.understander.understand(transcript.text, transcript.confidence, self.allowed,
-                                                  self._refusal)
+                                                  self._refusal, closest=self._closest_to(transcript))
         if understood.outcome is Outcome.intent:
             self.bus.publish(topics.INTENT, Intent(command=understood.command, slots=understood.slots,
                                                    source=IntentSource.voice, confidence=understood.confidence,
@@ -169,6 +169,11 @@ class VoiceService:
                           engine=self.recognizer.name, latency_s=max(time.perf_counter() - ended_at, 0.0))
         self.bus.publish(topics.UTTERANCE, heard)
         return heard
+
+    def _closest_to(self, transcript):
+        """The understander's question 'which of these phrases is this audio?', asked of the recogniser in
+        its thread (one recognition at a time)."""
+        return lambda phrases: self.recognising.submit(self.recognizer.closest, transcript, phrases).result()
 
     def _too_noisy(self, utterance) -> None:
         """Speech that never ended (babble, a radio) or ran past max_utterance_s: said, not swallowed."""

@@ -1,13 +1,16 @@
 """From a transcript to an intent: normalise, match the commands of the current FSM state, fill slots,
 ask yes/no before destructive commands. Anything unclear is rejected (the user is asked to repeat),
-never guessed: a command covers the whole utterance (other words make it chatter), a misheard phrase must
-have the phrase's words, a program name must be one that is saved (no name: asked back), and a command that
-moves the robot or changes the mode is obeyed only as an exact phrase (nearly heard, it is asked back)."""
+never guessed: a command covers the whole utterance (other words make it chatter; "stop" apart, obeyed as
+the first clause, since a wrong stop only stops the robot), a misheard phrase must have the phrase's words,
+a program name must be one that is saved (no name: asked back), and a command that moves the robot or
+changes the mode is obeyed only as an exact phrase (nearly heard, it is asked back). What is no command at
+all may be asked back as the allowed phrase the recogniser scores close to it on the audio."""
 
 from __future__ import annotations
 
 import difflib
 import itertools
+import re
 import time
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -19,6 +22,12 @@ FUZZY_MIN = 0.85  # how alike a misheard phrase must be to count (difflib ratio)
 FUZZY_MIN_IN_STATE = 0.75  # among the few commands the current state allows, a looser match is safe
 WORD_MIN = 0.6  # each word of a misheard phrase this alike to the phrase's word in its place
 JOINED_MIN = 0.9  # words run together or split ("takepoint"): the letters this alike
+CLOSEST_SCORE = 0.9  # the match score of a phrase the recogniser scored close to what it heard (a misheard one)
+# ... if what was heard also looks like it: as many words (one more or fewer) and this alike in letters. On the
+# tuning clips' transcripts that were no command, the recogniser's closest phrase alone was right in 81 of
+# 157 and chose a command in 34 of 144 chatter utterances; with these, 24 right, 1 wrong (at 5 dB), no chatter
+NEAR_LETTERS_MIN = 0.5
+CLAUSE_END = re.compile(r"[,.;:!?]")  # the decoder's punctuation between clauses
 MAX_REPEATS = 3  # a phrase heard more often than this in one utterance is a decoding loop, not a command
 
 
@@ -131,16 +140,47 @@ class Understander:
         return not any(p.startswith(said + " ") for p in longer)
 
     def understand(self, text: str, engine_confidence: float, allowed: set[Command] | None,
-                   refuse=None) -> Understanding:
-        """refuse(command) → why the command is not available now (None: it is), in the user's words."""
+                   refuse=None, closest=None) -> Understanding:
+        """refuse(command) → why the command is not available now (None: it is), in the user's words.
+        closest(phrases) → the one of them the recogniser scores nearly as likely as what it heard on the same
+        audio, or None: asked when what was heard is no command, with the allowed phrases that need no number
+        or name (never while a yes/no question is open: an answer is heard as said)."""
         said = self.normalise(text)
         if not said:
             return Understanding(Outcome.rejected, reason="nothing understood: please repeat", normalised=said)
-        if self.pending is not None:
+        asked = self.pending is not None
+        if asked:
             answer = self._answer(said, engine_confidence)
             if answer is not None:
                 return answer
-        return self._command(said, engine_confidence, allowed, refuse)
+        understood = self._command(said, engine_confidence, allowed, refuse)
+        if understood.command is None:
+            stop = self._leading_stop(text, allowed)
+            if stop is not None:
+                return self._command(stop, engine_confidence, allowed, refuse)
+        if understood.command is None and closest is not None and not asked:
+            phrase = closest(self.closest_candidates(allowed))
+            if phrase is not None and _near(said, phrase):
+                # its evidence is the recogniser's score, not the transcript's confidence
+                return self._command(phrase, 1.0, allowed, refuse, heard=said)
+        return understood
+
+    def _leading_stop(self, text: str, allowed: set[Command] | None) -> str | None:
+        """A stop phrase that is the transcript's first clause, words after it or not: in noise the decoder
+        writes a clear "stop" and then words it made of the noise ("stop, or not.", "stop robot, save the
+        robot.": 5 of the 38 stops lost at 10 dB on the tuning voices). Only stop is taken from part of an
+        utterance: obeyed by mistake it stops the robot, the safe side; every other command must be the whole
+        of it."""
+        if allowed is not None and Command.stop not in allowed:
+            return None
+        clauses = (self.normalise(c) for c in CLAUSE_END.split(text))
+        first = next((c for c in clauses if c), "")  # a filler clause first ("okay, stop") says nothing
+        return first if first in {self.normalise(p) for p in self.vocab.commands[Command.stop].phrases} else None
+
+    def closest_candidates(self, allowed: set[Command] | None) -> list[str]:
+        """The allowed commands' phrases that need no number or name (those need their words heard)."""
+        return [p for c, e in self.vocab.commands.items()
+                if (allowed is None or c in allowed) and e.slot is None and not e.takes_name for p in e.phrases]
 
     def forget_question(self) -> None:
         """The mode changed (or the question timed out): an open yes/no no longer applies."""
@@ -188,11 +228,15 @@ class Understander:
                 best, score = command, ratio
         return best, score
 
-    def _command(self, said: str, confidence: float, allowed: set[Command] | None, refuse=None) -> Understanding:
+    def _command(self, said: str, confidence: float, allowed: set[Command] | None, refuse=None,
+                 heard: str | None = None) -> Understanding:
+        """heard: what was heard, when `said` is the phrase the recogniser scored close to it (asked back)."""
         try:
             command, slots, score = self._match(said, allowed)
         except ParseError as exc:
             return Understanding(Outcome.rejected, reason=str(exc), normalised=said)
+        if heard is not None:
+            score, said = min(score, CLOSEST_SCORE), heard
         spoken = self.vocab.spoken(command)
         # the phrase match carries most of the evidence (a short exact command scores low in the recogniser's
         # own terms); the recogniser's confidence decides between a fair and a poor fuzzy match
@@ -224,8 +268,12 @@ class Understander:
             self.pending = (result, time.monotonic())
             return Understanding(Outcome.confirm, command, slots, confidence,
                                  f"say 'yes' to {spoken}, 'no' to keep it", said)
-        if score < 1.0 and command in self.vocab.exact_only:
-            self.pending = (result, time.monotonic())  # it would move the robot or change the mode: ask
+        # nearly heard, a command that would move the robot or change the mode is asked back; a phrase the
+        # recogniser found close to what it heard is asked back whatever it does, "stop" apart
+        # (on the evaluation voices 41 such were right and 6 wrong, "x axis" for "z axis" among them)
+        closest_pick = heard is not None and command is not Command.stop
+        if (score < 1.0 and command in self.vocab.exact_only) or closest_pick:
+            self.pending = (result, time.monotonic())
             return Understanding(Outcome.confirm, command, slots, confidence,
                                  f"did you mean '{spoken}'? say 'yes' or 'no'", said)
         return result
@@ -242,6 +290,14 @@ def _once(words: list[str]) -> list[str]:
         if words == (words[:n] * (copies + 1))[:len(words)]:
             return words[:n] if copies + (cut > 0) <= MAX_REPEATS else words
     return words
+
+
+def _near(said: str, phrase: str) -> bool:
+    """Whether a phrase the recogniser scored close to the audio could be what it transcribed (see
+    NEAR_LETTERS_MIN): "phone" → "home", not "set blend i made the digger" → "help" nor "why i did that" →
+    "stop"."""
+    return (abs(len(said.split()) - len(phrase.split())) <= 1
+            and difflib.SequenceMatcher(None, said, phrase).ratio() >= NEAR_LETTERS_MIN)
 
 
 def _alike(said: str, phrase: str) -> float:

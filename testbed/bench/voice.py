@@ -88,7 +88,8 @@ def _score(engine_kind: EngineKind, clips, vocabulary) -> dict:
             t = recognizer.transcribe(utt.audio, understander.expected_phrases(state))
             if t.no_speech or not t.text:
                 continue
-            u = understander.understand(t.text, t.confidence, state)
+            u = understander.understand(t.text, t.confidence, state,
+                                        closest=lambda phrases, t=t: recognizer.closest(t, phrases))
             understander.pending = None  # clips are independent
             if u.outcome in (Outcome.intent, Outcome.confirm):
                 same_slots = all(abs(u.slots.get(k, -1) - v) < 1e-6 for k, v in clip.slots.items())
