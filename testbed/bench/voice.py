@@ -62,7 +62,7 @@ def allowed_sets() -> dict[str, set[Command]]:
             continue
         seen.add(key)
         allowed = set(controller.allowed_commands())
-        for command in allowed:
+        for command in sorted(allowed):  # in order: the state each command is measured in is the same every run
             found.setdefault(command.value, allowed)
             probe = Controller()
             try:
