@@ -279,14 +279,15 @@ def test_a_misheard_command_of_another_state_is_refused_by_its_name_with_the_way
 
 
 class Recogniser:
-    """The recogniser's side of closest(): the phrase it would pick, and the phrases it was asked about."""
+    """The recogniser's side of closest(): each phrase's log probability against the transcript's, `pick`
+    `below` it and every other phrase `ahead` below that (nats); and the phrases it was asked about."""
 
-    def __init__(self, pick: str | None):
-        self.pick, self.asked = pick, []
+    def __init__(self, pick: str | None, below: float = 1.0, ahead: float = 20.0):
+        self.pick, self.below, self.ahead, self.asked = pick, below, ahead, []
 
     def __call__(self, phrases):
         self.asked.append(phrases)
-        return self.pick if self.pick in phrases else None
+        return [-self.below if p == self.pick else -self.below - self.ahead for p in phrases]
 
 
 def test_what_is_no_command_is_asked_back_as_the_phrase_the_recogniser_scores_close_to_it(nlu):
@@ -320,7 +321,7 @@ def test_the_recogniser_is_not_asked_about_a_command_an_answer_or_what_it_finds_
     assert u.outcome is Outcome.rejected, "a garbled answer is not turned into a command"
     assert recogniser.asked == []
     for heard, pick in (("set blend i made the digger", "help"), ("why i did that", "stop")):
-        u = nlu.understand(heard, 0.9, PLAYBACK, closest=Recogniser(pick))
+        u = nlu.understand(heard, 0.9, PLAYBACK, closest=Recogniser(pick, ahead=2.0))
         assert (u.outcome, u.command) == (Outcome.rejected, None), f"'{pick}' is not what '{heard}' looks like"
     nobody = Recogniser(None)
     u = nlu.understand("the coffee machine is broken", 0.9, TEACHING, closest=nobody)
@@ -343,3 +344,22 @@ def test_a_stop_heard_first_is_obeyed_whatever_the_noise_made_of_the_rest(nlu, h
 def test_only_a_stop_phrase_as_the_first_clause_is_taken_from_part_of_an_utterance(nlu, heard, allowed):
     u = nlu.understand(heard, 0.9, allowed)
     assert u.outcome is Outcome.rejected and u.command is not C.stop, (heard, u)
+
+
+def test_a_phrase_far_ahead_of_every_other_command_is_asked_back_though_what_was_heard_does_not_look_like_it(nlu):
+    """The recogniser's scores decide how sure it is: a phrase that does not look like the transcript needs to be
+    far ahead of every other command's (CLOSEST_AHEAD_CLEAR); one that looks like it, only ahead."""
+    AXES = {C.help, C.home, C.stop, C.lock, C.only_x, C.only_y, C.only_z, C.all_axes}
+    u = nlu.understand("And relaxes.", 0.9, AXES, closest=Recogniser("every axis", below=3.0, ahead=6.0))
+    assert (u.outcome, u.command) == (Outcome.confirm, C.all_axes) and "did you mean" in u.reason
+    nlu.forget_question()
+    for recogniser, why in ((Recogniser("every axis", below=3.0, ahead=2.0), "not far enough ahead"),
+                            (Recogniser("every axis", below=10.0, ahead=6.0), "far less likely than what was heard")):
+        assert nlu.understand("And relaxes.", 0.9, AXES, closest=recogniser).command is None, why
+    u = nlu.understand("Switch the light off when you leave.", 0.9, AXES | {C.switch},
+                       closest=Recogniser("switch", below=0.0, ahead=9.0))
+    assert u.command is None, "a phrase that leaves most of the words unexplained is not what was said"
+    u = nlu.understand("But only z.", 0.9, AXES, closest=Recogniser("only z", ahead=0.5))
+    assert u.command is None, "it looks like the transcript, but another command's phrase scores about as high"
+    u = nlu.understand("But only z.", 0.9, AXES, closest=Recogniser("only z", below=4.0, ahead=1.5))
+    assert (u.outcome, u.command) == (Outcome.confirm, C.only_z)

@@ -129,11 +129,6 @@ class EngineConfig(BaseModel):
     encoder_silence_s: float = Field(8.0, ge=0.2, le=25, description=(
         "spliced: the silence encoded with the utterance, the first half of which keeps that encoding "
         "(tuning voices: 4 s 176 ms p50 and 6 of 240 decoded again, 8 s 213 ms and 2, 12 s 254 ms and 2)."))
-    closest_margin: float = Field(5.0, ge=0, description=(
-        "Whisper: a transcript that is no command is asked back as the allowed phrase the decoder scores highest "
-        "on the same audio (\"did you mean 'only z'?\"; 'stop' is obeyed at once) when that phrase's log "
-        "probability is at most this far below the transcript's and it looks like the transcript; chatter "
-        "mostly scores far lower. 0: only a phrase as likely as the transcript."))
     pronunciations: dict[str, str] = Field(
         default_factory=lambda: {"teleoperation": "T EH L AH AA P ER EY SH AH N"},
         description="pocketsphinx: words its dictionary lacks, in CMU phones.")

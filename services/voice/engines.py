@@ -37,10 +37,9 @@ class Recognizer(Protocol):
         """`expected`: the phrases that make sense now (the current state's commands), as a hint. `quick`: a
         guess, which may leave what its fast path cannot decide undecided (the utterance may still go on)."""
 
-    def closest(self, heard: Transcript, phrases: list[str]) -> str | None:
-        """Of `phrases`, the one the recogniser itself finds the audio of `heard` most likely to say, if it finds
-        it nearly as likely as what it transcribed; None when nothing is that close (chatter) or it cannot
-        score phrases."""
+    def closest(self, heard: Transcript, phrases: list[str]) -> list[float] | None:
+        """How likely the recogniser finds the audio of `heard` to say each of `phrases`: each one's log
+        probability minus that of what it transcribed (nats; 0: as likely); None when it cannot score phrases."""
 
 
 @dataclass(frozen=True)
@@ -159,16 +158,14 @@ class WhisperEngine:
         scored = min(window.shape[1], max(self.MIN_SCORED_FRAMES, (speech + self.FRAMES_PER_S) // 2))
         return Transcript(text, math.exp(logprob), scoring=_Scoring(window[:, :scored], list(ids)))
 
-    def closest(self, heard: Transcript, phrases: list[str]) -> str | None:
+    def closest(self, heard: Transcript, phrases: list[str]) -> list[float] | None:
         """Every phrase is scored by the decoder on the utterance's encoding, as Whisper writes it (" Take
-        point."): the sum of its tokens' log probabilities, against the same for the transcript. The best phrase
-        counts if it is at most engine.closest_margin below the transcript."""
+        point."): the sum of its tokens' log probabilities, against the same for the transcript."""
         scoring = heard.scoring
         if not phrases or not isinstance(scoring, _Scoring):
             return None
         scores = self.phrase_scores(scoring, phrases)
-        best = int(np.argmax(scores[:-1]))
-        return phrases[best] if scores[best] - scores[-1] >= -self.cfg.closest_margin else None
+        return [s - scores[-1] for s in scores[:-1]]
 
     def phrase_scores(self, scoring: _Scoring, phrases: list[str]) -> list[float]:
         """The phrases' log probabilities on the encoding, and last the transcript's, in one batch."""
@@ -236,7 +233,7 @@ class PocketsphinxEngine:
         # counts only when the free decoding heard every one of its words
         return Transcript(commanded, agreement, no_speech=agreement < 1.0)
 
-    def closest(self, heard: Transcript, phrases: list[str]) -> str | None:
+    def closest(self, heard: Transcript, phrases: list[str]) -> list[float] | None:
         return None  # the grammar search already chose among the phrases
 
 

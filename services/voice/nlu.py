@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import itertools
+import math
 import re
 import time
 from dataclasses import dataclass, field
@@ -23,10 +24,15 @@ FUZZY_MIN_IN_STATE = 0.75  # among the few commands the current state allows, a 
 WORD_MIN = 0.6  # each word of a misheard phrase this alike to the phrase's word in its place
 JOINED_MIN = 0.9  # words run together or split ("takepoint"): the letters this alike
 CLOSEST_SCORE = 0.9  # the match score of a phrase the recogniser scored close to what it heard (a misheard one)
-# ... if what was heard also looks like it: as many words (one more or fewer) and this alike in letters. On the
-# tuning clips' transcripts that were no command, the recogniser's closest phrase alone was right in 81 of
-# 157 and chose a command in 34 of 144 chatter utterances; with these, 24 right, 1 wrong (at 5 dB), no chatter
+# The recogniser's best phrase on the audio (log probabilities, nats) counts if it has as many words as what
+# was heard (one more or fewer), is ahead of every other command's phrases by CLOSEST_AHEAD, at most
+# CLOSEST_BELOW under the transcript, and looks like it (NEAR_LETTERS_MIN alike in letters); or, looking like
+# it or not, if it is CLOSEST_AHEAD_CLEAR ahead and at most CLOSEST_BELOW_CLEAR under. Chosen on the tuning
+# clips, against the look-alike rule without a lead: clean 0.954 → 0.962, 10 dB 0.896 → 0.912, 5 dB 0.792 →
+# 0.815, 1 → 0 wrong, no chatter taken
 NEAR_LETTERS_MIN = 0.5
+CLOSEST_BELOW, CLOSEST_AHEAD = 5.0, 1.0
+CLOSEST_BELOW_CLEAR, CLOSEST_AHEAD_CLEAR = 8.0, 4.0
 CLAUSE_END = re.compile(r"[,.;:!?]")  # the decoder's punctuation between clauses
 MAX_REPEATS = 3  # a phrase heard more often than this in one utterance is a decoding loop, not a command
 
@@ -81,6 +87,7 @@ class Understander:
             alias: unit for unit, aliases in vocabulary.units.items() for alias in aliases}
         self._phrases = sorted(((p, c) for c, e in vocabulary.commands.items() for p in e.phrases),
                                key=lambda pc: -len(pc[0]))
+        self._command_of = dict(self._phrases)
 
     def expected_phrases(self, allowed: set[Command] | None) -> list[str] | None:
         """What makes sense to hear now: the allowed commands' phrases, or yes/no while a question is open."""
@@ -142,9 +149,10 @@ class Understander:
     def understand(self, text: str, engine_confidence: float, allowed: set[Command] | None,
                    refuse=None, closest=None) -> Understanding:
         """refuse(command) → why the command is not available now (None: it is), in the user's words.
-        closest(phrases) → the one of them the recogniser scores nearly as likely as what it heard on the same
-        audio, or None: asked when what was heard is no command, with the allowed phrases that need no number
-        or name (never while a yes/no question is open: an answer is heard as said)."""
+        closest(phrases) → each phrase's log probability on the same audio minus the transcript's (nats), or
+        None (the recogniser cannot score phrases): asked when what was heard is no command, with the allowed
+        phrases that need no number or name (never while a yes/no question is open: an answer is heard as
+        said)."""
         said = self.normalise(text)
         if not said:
             return Understanding(Outcome.rejected, reason="nothing understood: please repeat", normalised=said)
@@ -159,8 +167,9 @@ class Understander:
             if stop is not None:
                 return self._command(stop, engine_confidence, allowed, refuse)
         if understood.command is None and closest is not None and not asked:
-            phrase = closest(self.closest_candidates(allowed))
-            if phrase is not None and _near(said, phrase):
+            candidates = self.closest_candidates(allowed)
+            phrase = self._closest_phrase(said, candidates, closest(candidates)) if candidates else None
+            if phrase is not None:
                 # its evidence is the recogniser's score, not the transcript's confidence
                 return self._command(phrase, 1.0, allowed, refuse, heard=said)
         return understood
@@ -176,6 +185,18 @@ class Understander:
         clauses = (self.normalise(c) for c in CLAUSE_END.split(text))
         first = next((c for c in clauses if c), "")  # a filler clause first ("okay, stop") says nothing
         return first if first in {self.normalise(p) for p in self.vocab.commands[Command.stop].phrases} else None
+
+    def _closest_phrase(self, said: str, phrases: list[str], scores: list[float] | None) -> str | None:
+        """The recogniser's best phrase if it is clearly the one of its command (see CLOSEST_AHEAD), else None."""
+        if not scores:
+            return None
+        first = max(range(len(phrases)), key=lambda i: scores[i])
+        best, command = phrases[first], self._command_of[phrases[first]]
+        others = [s for p, s in zip(phrases, scores) if self._command_of[p] is not command]
+        ahead, below = scores[first] - max(others, default=-math.inf), -scores[first]
+        if ahead >= CLOSEST_AHEAD_CLEAR and below <= CLOSEST_BELOW_CLEAR and _as_long(said, best):
+            return best
+        return best if ahead >= CLOSEST_AHEAD and below <= CLOSEST_BELOW and _near(said, best) else None
 
     def closest_candidates(self, allowed: set[Command] | None) -> list[str]:
         """The allowed commands' phrases that need no number or name (those need their words heard)."""
@@ -292,12 +313,18 @@ def _once(words: list[str]) -> list[str]:
     return words
 
 
+def _as_long(said: str, phrase: str) -> bool:
+    """As many words, one more or fewer: a phrase that would leave words of the utterance unexplained is not
+    what it said (the decoder scores "Switch." high on "switch the light off when you leave": a phrase's log
+    probability is not lowered by the audio it leaves out)."""
+    return abs(len(said.split()) - len(phrase.split())) <= 1
+
+
 def _near(said: str, phrase: str) -> bool:
     """Whether a phrase the recogniser scored close to the audio could be what it transcribed (see
     NEAR_LETTERS_MIN): "phone" → "home", not "set blend i made the digger" → "help" nor "why i did that" →
     "stop"."""
-    return (abs(len(said.split()) - len(phrase.split())) <= 1
-            and difflib.SequenceMatcher(None, said, phrase).ratio() >= NEAR_LETTERS_MIN)
+    return _as_long(said, phrase) and difflib.SequenceMatcher(None, said, phrase).ratio() >= NEAR_LETTERS_MIN
 
 
 def _alike(said: str, phrase: str) -> float:
