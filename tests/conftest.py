@@ -81,6 +81,14 @@ class Recorder:
                                          + "\n".join(seen))
                 self._cond.wait(remaining)
 
+    def wait_count(self, model: type[Message], count: int, timeout_s: float = 10.0) -> list[Message]:
+        """At least `count` messages of `model`: what a publisher sent may still be on its way after it returns."""
+        with self._cond:
+            self._cond.wait_for(lambda: len(self.of(model)) >= count, timeout_s)
+            kept = self.of(model)
+        assert len(kept) >= count, f"{len(kept)} of the {count} {model.__name__} sent arrived within {timeout_s} s"
+        return kept
+
     def clear(self) -> None:
         with self._cond:
             self.messages.clear()

@@ -5,6 +5,7 @@ another program), whose sample clock gives the times a command was spoken."""
 import os
 import threading
 import time
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -115,11 +116,22 @@ def run_service(broker, client, counting, path, state: FsmState | None = None):
         service.on_state(state, "")
     counting.calls.clear()
     counting.audio.clear()
+    sent = Counter()
+    publish = bus.publish
+
+    def counted(channel, msg):
+        sent[type(msg)] += 1
+        return publish(channel, msg)
+
+    bus.publish = counted
     bus.start(wait_s=10)
     try:
         service.start()
         service.thread.join(60)
-        rec.wait_for(Utterance, timeout_s=30)
+        assert not service.thread.is_alive(), "the service still read its file after 60 s"
+        assert sent[Utterance] > 0, "the service heard nothing in the file"
+        for model in (Intent, Utterance):  # published before the thread ended, maybe not yet delivered
+            rec.wait_count(model, sent[model], timeout_s=30)
     finally:
         service.stop()
         bus.close(publish_offline=False)
@@ -219,7 +231,8 @@ def test_a_whole_command_ends_before_the_hangover(broker, client, counting, audi
                               silence(1.0)])
     assert checkpoints(samples) == "pEpEF", "one utterance, silent long enough for an early end after 'help'"
     rec = run_service(broker, client, counting, write_wav(audio_dir / "early.wav", samples), TEACHING)
-    assert [i.command for i in rec.of(Intent)] == [Command.help, Command.take_point]
+    assert [i.command for i in rec.of(Intent)] == [Command.help, Command.take_point], \
+        [u.text for u in rec.of(Utterance)]
     assert len(counting.calls) == 2  # each recognised once, at its pause
 
 
