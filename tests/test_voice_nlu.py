@@ -256,12 +256,30 @@ TELEOP = {C.help, C.home, C.stop, C.switch, C.only_x, C.axes_xy, C.lock}
 ])
 def test_a_whole_command_is_one_nothing_the_user_may_add_would_change(nlu, heard, allowed, whole):
     assert nlu.whole_command(heard, allowed) is whole
+    # what is held open in babble: a command the user may still be saying, never what is no command yet
+    command_so_far = heard not in ("help me", "take point")
+    assert nlu.may_go_on(heard, allowed) is (command_so_far and not whole)
+
+
+def test_an_utterance_held_open_in_babble_is_taken_only_as_its_first_clauses_said_exactly(nlu):
+    """What followed the hold may be the babble's, written as clauses after the user's words: a phrase like
+    a command is not enough there, the most of the first clauses that is one exactly is taken."""
+    axes = TELEOP | {C.axes_xz}
+    assert nlu.understand("only x, y and z, only x,", 0.9, axes).command is C.axes_xz  # like 'only x and z'
+    assert nlu.understand_held("only x, y and z, only x,", 0.9, axes).command is C.only_x
+    assert nlu.understand_held("Only x, and z.", 0.9, axes).command is C.axes_xz  # the pause the hold bridged
+    assert nlu.understand_held("only x and y, z", 0.9, axes).command is C.axes_xy
+    held = nlu.understand_held("only x why and then", 0.9, axes)
+    assert held.outcome is Outcome.rejected and "no command said clearly" in held.reason and "again" in held.reason
+    refused = nlu.understand_held("take point, and", 0.9, axes)  # a command not allowed now: refused as ever
+    assert refused.outcome is Outcome.rejected and "not available" in refused.reason
 
 
 def test_an_answer_is_whole_while_a_question_is_open(nlu):
     assert nlu.understand("delete", 0.9, TEACHING).outcome is Outcome.confirm
     assert nlu.whole_command("yes", TEACHING) and nlu.whole_command("No.", TEACHING)
     assert not nlu.whole_command("delete", TEACHING)
+    assert not nlu.may_go_on("yes", TEACHING) and not nlu.may_go_on("only x", TELEOP)  # an answer is heard as said
 
 
 def test_a_misheard_command_of_another_state_is_refused_by_its_name_with_the_way_to_it(nlu):

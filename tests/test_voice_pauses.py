@@ -106,11 +106,11 @@ def counting():
     return CountingWhisper()
 
 
-def run_service(broker, client, counting, path, state: FsmState | None = None):
+def run_service(broker, client, counting, path, state: FsmState | None = None, vad: VadConfig | None = None):
     """state: the FSM's, as if it had been published (None: not known, every command heard is sent on)."""
     rec = client().watch(topics.UTTERANCE, "voice").watch(topics.INTENT, "voice").start()
     bus = Bus(bus_settings(broker.files), "cell1", "voice", persistent=False)
-    settings = VoiceSettings(audio=AudioConfig(kind=AudioKind.file, path=path, real_time=False))
+    settings = VoiceSettings(audio=AudioConfig(kind=AudioKind.file, path=path, real_time=False), vad=vad or VadConfig())
     service = VoiceService(settings, bus, recognizer=counting)
     if state is not None:
         service.on_state(state, "")
@@ -215,8 +215,9 @@ def test_the_voice_service_on_a_pipe_drives_the_fsm_and_stamps_the_time_spoken(s
 
 
 def checkpoints(samples) -> str:
-    """What the endpointer yields for the samples: p a pause, E an early end's chance, F an utterance's end."""
-    return "".join("F" if u.final else "E" if u.early else "p"
+    """What the endpointer yields for the samples: p a pause, E an early end's chance, H a chance to hold it
+    open where the babble rules would end it, F an utterance's end."""
+    return "".join("F" if u.final else "E" if u.early else "H" if u.ending else "p"
                    for u in Endpointer(VadConfig()).utterances(frames_of(samples), pauses=True))
 
 
@@ -255,3 +256,56 @@ def test_no_utterance_ends_early_while_people_may_talk_behind_the_user(audio_dir
     assert "E" in checkpoints(samples)
     heard = list(Endpointer(VadConfig(detector="webrtc")).utterances(frames_of(samples), pauses=True))
     assert any(u.final for u in heard) and not any(u.early for u in heard)
+
+
+BABBLE_RULES = VadConfig(babble_when_heard=False)  # Silero with the babble rules always on: people talk all day
+TRANSLATING = FsmState(mode=Mode.teleoperation, sub_state="translating", allowed_commands=list(Command), since=0.0)
+
+
+def test_an_utterance_the_babble_rules_would_end_goes_on_if_held(audio_dir):
+    """'only x', 0.6 s without speech (past the 400 ms hangover), 'and y': held where it would end, it is one
+    utterance; held in vain, it ends babble_hold_ms later with the same speech; not held, it ends there."""
+    split = np.concatenate([silence(0.5), words("only x", audio_dir), silence(0.6), words("and y", audio_dir),
+                            silence(1.5)])
+    alone = np.concatenate([silence(0.5), words("only x", audio_dir), silence(1.5)])
+
+    def finals(samples, hold: bool):
+        endpointer = Endpointer(BABBLE_RULES)
+        heard = []
+        for u in endpointer.utterances(frames_of(samples), pauses=True):
+            if u.ending and hold:
+                endpointer.hold()
+            heard.append(u)
+        return [u for u in heard if u.final], [u for u in heard if u.ending]
+
+    not_held, endings = finals(split, hold=False)
+    assert len(not_held) == 2 and len(endings) == 2  # each would end where the babble rules end it
+    held, endings = finals(split, hold=True)
+    assert len(held) == 1 and len(endings) == 1  # held once; what follows the hold ends it
+    assert held[0].held and not any(u.held for u in not_held)
+    assert held[0].spoken_from == not_held[0].spoken_from and held[0].spoken_to == not_held[1].spoken_to
+    (once,), _ = finals(alone, hold=False)
+    (in_vain,), _ = finals(alone, hold=True)
+    assert in_vain.spoken_to == once.spoken_to
+    extra = len(in_vain.audio) - len(once.audio)
+    assert extra == BABBLE_RULES.babble_hold_ms // BABBLE_RULES.frame_ms * 480
+    assert np.array_equal(in_vain.audio[:len(once.audio)], once.audio)
+    assert checkpoints(split) == "pEFpEF", "where the babble rules do not apply nothing is held: the hangover ends it"
+
+
+def test_a_command_cut_where_the_babble_rules_end_it_is_taken_whole(broker, client, counting, audio_dir):
+    """Where people may talk behind the user, 'only x' followed after a babble-length pause by 'and y' is
+    'only x and y', not 'only x' obeyed; 'only x' said alone is still obeyed, once the hold has run out."""
+    split = np.concatenate([silence(0.5), words("only x", audio_dir), silence(0.6), words("and y", audio_dir),
+                            silence(1.5)])
+    rec = run_service(broker, client, counting, write_wav(audio_dir / "held.wav", split), TRANSLATING, BABBLE_RULES)
+    assert [i.command for i in rec.of(Intent)] == [Command.axes_xy], [u.text for u in rec.of(Utterance)]
+    alone = np.concatenate([silence(0.5), words("only x", audio_dir), silence(1.5)])
+    rec = run_service(broker, client, counting, write_wav(audio_dir / "alone.wav", alone), TRANSLATING,
+                      BABBLE_RULES)
+    assert [i.command for i in rec.of(Intent)] == [Command.only_x], [u.text for u in rec.of(Utterance)]
+    (unheld,) = [u for u in Endpointer(BABBLE_RULES).utterances(frames_of(alone)) if u.final]
+    # recognised at the pause and (the pause's guess being no command: here 'only y, z only, y') where it
+    # would have ended; the end, babble_hold_ms later, used that and was not recognised again
+    held_in_vain = len(unheld.audio) + BABBLE_RULES.babble_hold_ms // BABBLE_RULES.frame_ms * 480
+    assert len(counting.calls) <= 2 and held_in_vain not in counting.calls

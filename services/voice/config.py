@@ -64,6 +64,12 @@ class VadConfig(BaseModel):
         "on from ('only x' waits: 'only x and y' may follow; a program's name too); never while the babble "
         "rules apply (people talking behind the user: always with webrtcvad); 0: always the hangover. On the "
         "tuning clips a 250 ms hangover split none of 520 commands, 200 ms one."))
+    babble_hold_ms: int = Field(600, ge=0, description=(
+        "While the babble rules apply, an utterance whose speech so far is a command another allowed one goes "
+        "on from ('only x': 'only x and z') is held open this much longer where it would end: the babble's "
+        "pauses and the rule that ends speech below its peak cut 'only x and z' into 'only x', which was "
+        "obeyed. Held, it is taken only as its first clauses said exactly (the babble heard in the hold is "
+        "written after them). 0: off."))
     min_speech_ms: int = Field(100, ge=0, description=(
         "Shorter bursts are noise. 200 dropped 'stop', 'no' and 'end' in noise (6 of 7 'stop's at 10 dB white)."))
     max_utterance_s: float = Field(6.0, gt=0, description="Commands are short: longer speech is chatter.")

@@ -99,13 +99,17 @@ class VoiceService:
                 if utterance.early:
                     self._end_early(utterance)
                     continue
+                if utterance.ending:
+                    self._hold_if_more_may_follow(utterance)
+                    continue
                 if not utterance.final:
                     self._guess(utterance)
                     continue
                 if utterance.too_long:
                     self._too_noisy(utterance)
                     continue
-                self.handle(utterance.audio, utterance.ended_at, (utterance.spoken_from, utterance.spoken_to))
+                self.handle(utterance.audio, utterance.ended_at, (utterance.spoken_from, utterance.spoken_to),
+                            held=utterance.held)
         except AudioError as exc:
             self._bad_audio(str(exc))
         log.info("%s ended", self.source.description)
@@ -130,6 +134,26 @@ class VoiceService:
             self.endpointer.end_here()
             self.handle(silent.audio, silent.ended_at, (silent.spoken_from, silent.spoken_to))
 
+    def _hold_if_more_may_follow(self, ending) -> None:
+        """Where the babble rules would end the utterance: it is held open if its speech so far is a command
+        another allowed one goes on from, so that 'only x' cut from 'only x and z' by the babble's pause is
+        not obeyed. The pause's recognition is used when it is a command (whole, or one that may go on) or
+        no speech; otherwise (stale, undecided, or no command: the pause's audio, its last 90 ms repeated,
+        gave 'only y, z only, y' for an 'only x' the whole audio gives right) the speech is recognised again
+        here, and the end, held in vain or not, uses that."""
+        understander = self.understander
+        transcript = self._decided_guess(ending.spoken_to)
+        if transcript is None or not (transcript.no_speech or understander.whole_command(transcript.text, self.allowed)
+                                      or understander.may_go_on(transcript.text, self.allowed)):
+            if self.guess is not None:
+                self.guess[2].cancel()
+            phrases = understander.expected_phrases(self.allowed)
+            self.guess = (ending.spoken_to, phrases,
+                          self.recognising.submit(self.recognizer.transcribe, ending.audio, phrases))
+            transcript = self.guess[2].result()
+        if not transcript.no_speech and understander.may_go_on(transcript.text, self.allowed):
+            self.endpointer.hold()
+
     def _decided_guess(self, spoken_to: float):
         """The pause's recognition (waited for) of the speech that ended at spoken_to, if no speech came after
         that pause, the same phrases still apply and it decided; else None."""
@@ -150,13 +174,19 @@ class VoiceService:
         phrases = self.understander.expected_phrases(self.allowed)
         return self.recognising.submit(self.recognizer.transcribe, audio, phrases).result()
 
-    def handle(self, audio, ended_at: float, spoken: tuple[float, float] | None = None) -> Utterance | None:
-        """spoken: UNIX times the speech started and ended (None: unknown, the intent's stamp stands)."""
+    def handle(self, audio, ended_at: float, spoken: tuple[float, float] | None = None,
+               held: bool = False) -> Utterance | None:
+        """spoken: UNIX times the speech started and ended (None: unknown, the intent's stamp stands). held:
+        it was held open in babble (vad.Utterance.held): see Understander.understand_held."""
         transcript = self._transcript(audio, spoken)
         if transcript.no_speech or not transcript.text:
             return None  # noise: nothing to show
-        understood = self.understander.understand(transcript.text, transcript.confidence, self.allowed,
-                                                  self._refusal, closest=self._closest_to(transcript))
+        if held:
+            understood = self.understander.understand_held(transcript.text, transcript.confidence, self.allowed,
+                                                           self._refusal)
+        else:
+            understood = self.understander.understand(transcript.text, transcript.confidence, self.allowed,
+                                                      self._refusal, closest=self._closest_to(transcript))
         if understood.outcome is Outcome.intent:
             self.bus.publish(topics.INTENT, Intent(command=understood.command, slots=understood.slots,
                                                    source=IntentSource.voice, confidence=understood.confidence,

@@ -132,19 +132,29 @@ class Understander:
             return False
         if self.pending is not None:
             return said in self.vocab.confirm.yes or said in self.vocab.confirm.no
+        return self._more_may_follow(said, allowed) is False
+
+    def may_go_on(self, text: str, allowed: set[Command] | None) -> bool:
+        """Whether `text` is an allowed command that the user may still be saying: another allowed command's
+        phrase goes on from it ('only x': 'only x and z'), a program's name or a unit may follow."""
+        said = self.normalise(text)
+        return bool(said) and self.pending is None and self._more_may_follow(said, allowed) is True
+
+    def _more_may_follow(self, said: str, allowed: set[Command] | None) -> bool | None:
+        """None: `said` is no allowed command with every word it needs; else whether more may follow."""
         try:
             command, _slots = parse_phrase(said, self.vocab, names=False)
         except ParseError:
-            return False
+            return None
         if allowed is None or command not in allowed:
-            return False
+            return None
         entry = self.vocab.commands[command]
         if entry.takes_name:
-            return False  # a program's name may have more words to come
+            return True  # a program's name may have more words to come
         if entry.slot is not None and entry.slot.unit in self.vocab.units and not said.endswith(" " + entry.slot.unit):
-            return False  # "set speed 50": its unit may follow
+            return True  # "set speed 50": its unit may follow
         longer = (p for c, e in self.vocab.commands.items() if c in allowed and c is not command for p in e.phrases)
-        return not any(p.startswith(said + " ") for p in longer)
+        return any(p.startswith(said + " ") for p in longer)
 
     def understand(self, text: str, engine_confidence: float, allowed: set[Command] | None,
                    refuse=None, closest=None) -> Understanding:
@@ -173,6 +183,27 @@ class Understander:
                 # its evidence is the recogniser's score, not the transcript's confidence
                 return self._command(phrase, 1.0, allowed, refuse, heard=said)
         return understood
+
+    def understand_held(self, text: str, engine_confidence: float, allowed: set[Command] | None,
+                        refuse=None) -> Understanding:
+        """An utterance held open in babble for a longer command (Endpointer.hold): what came after the user's
+        words may be the babble's, which the decoder writes as clauses after them ('only x, only x, ...',
+        'only x and y, z'). The most of its first clauses that is a command's phrase said exactly is taken
+        ('only x, and z' → 'only x and z'; 'only x, y and z, only x,' → 'only x'), never a phrase like one
+        (that took 'only x, y and z' for 'only x and z'); without one it is refused."""
+        if self.pending is not None:
+            return self.understand(text, engine_confidence, allowed, refuse)
+        clauses = [c for c in CLAUSE_END.split(text) if self.normalise(c)]
+        for k in range(len(clauses), 0, -1):
+            said = self.normalise(" ".join(clauses[:k]))
+            try:
+                parse_phrase(said, self.vocab, names=False)
+            except ParseError:
+                continue
+            return self.understand(said, engine_confidence, allowed, refuse)
+        said = self.normalise(text)
+        return Understanding(Outcome.rejected, reason=f"'{said}' is no command said clearly over the talk around "
+                             "you: please say it again", normalised=said)
 
     def _leading_stop(self, text: str, allowed: set[Command] | None) -> str | None:
         """A stop phrase that is the transcript's first clause, words after it or not: in noise the decoder

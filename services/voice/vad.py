@@ -61,6 +61,9 @@ class Utterance:
     too_long: bool = False  # ran past max_utterance_s (babble, chatter): not recognised, the user is told
     final: bool = True  # False: a pause, the speech so far; the utterance may still go on (see speculate_ms)
     early: bool = False  # (not final) silent for early_end_ms: Endpointer.end_here() may end it now
+    ending: bool = False  # (not final) where it would end while the babble rules apply: Endpointer.hold() may
+    # keep it open for babble_hold_ms more
+    held: bool = False  # (final) it was held open: what came after the hold may be the babble's
 
 
 class Endpointer:
@@ -88,6 +91,7 @@ class Endpointer:
         self.above_noise = None if cfg.start_above_noise_db is None else 10 ** (cfg.start_above_noise_db / 10)
         self.babble = self.babble_behind()  # this frame's: decided once, read again where an utterance ends
         self._end_here = False
+        self._hold = False
 
     def _voiced(self, frame: np.ndarray, in_speech: bool = False) -> bool:
         energy = float(np.mean(frame.astype(np.float32) ** 2)) + 1.0
@@ -120,6 +124,10 @@ class Endpointer:
         """Called on an `early` utterance: it ends now (what follows starts another), not after the hangover."""
         self._end_here = True
 
+    def hold(self) -> None:
+        """Called on an `ending` utterance: it goes on for babble_hold_ms more (speech in them continues it)."""
+        self._hold = True
+
     def babble_behind(self) -> bool:
         """Whether the babble rules apply now: always with webrtcvad; with Silero (`babble_when_heard`) only
         while most of the last ~5 s was speech, people talking behind the user, so that in quiet or steady
@@ -136,10 +144,13 @@ class Endpointer:
         times come from the sample count, so frames read late (while a command is being recognised) still
         get the time they were heard. pauses: also yield the speech so far (final=False) once it has been
         silent for speculate_ms, so it can be recognised while the hangover decides whether it ended, and
-        (early=True) once silent for early_end_ms, where end_here() ends it."""
+        (early=True) once silent for early_end_ms, where end_here() ends it, and (ending=True) where it would
+        end while the babble rules apply, where hold() keeps it open."""
         cfg = self.cfg
         pause_frames = max(1, cfg.speculate_ms // cfg.frame_ms) if pauses and cfg.speculate_ms else 0
         early_frames = -(-cfg.early_end_ms // cfg.frame_ms) if pause_frames and cfg.early_end_ms else 0
+        hold_frames = cfg.babble_hold_ms // cfg.frame_ms if pause_frames else 0
+        held_until: int | None = None  # the frame before which a held utterance does not end
         preroll: deque[np.ndarray] = deque(maxlen=max(1, cfg.preroll_ms // cfg.frame_ms))
         start_frames = max(1, cfg.start_ms // cfg.frame_ms)
         end_frames = max(1, cfg.hangover_ms // cfg.frame_ms)
@@ -168,7 +179,7 @@ class Endpointer:
                 preroll.append(frame)
                 voiced_run = voiced_run + 1 if voiced else 0
                 if voiced_run >= start_frames:
-                    speech, silent_run, voiced_total = list(preroll), 0, voiced_run
+                    speech, silent_run, voiced_total, held_until = list(preroll), 0, voiced_run, None
                     recent.clear()
                     spoken_to = heard_to
                     spoken_from = spoken_to - voiced_run * frame_s
@@ -205,10 +216,21 @@ class Endpointer:
                     speech, voiced_run = None, 0
                     continue
             if silent_run >= end_frames or babble_end:
+                if held_until is not None and k < held_until:
+                    continue
+                if hold_frames and held_until is None and self.babble \
+                        and voiced_total * cfg.frame_ms >= cfg.min_speech_ms:
+                    self._hold = False
+                    yield Utterance(np.concatenate(speech), time.perf_counter(), voiced_total * cfg.frame_ms,
+                                    spoken_from, spoken_to, final=False, ending=True)
+                    if self._hold:  # a longer command may follow: the babble's pause does not end it yet
+                        held_until = k + hold_frames
+                        continue
                 speech_ms = voiced_total * cfg.frame_ms
                 if speech_ms >= cfg.min_speech_ms:
-                    yield Utterance(np.concatenate(speech), time.perf_counter(), speech_ms, spoken_from, spoken_to)
+                    yield Utterance(np.concatenate(speech), time.perf_counter(), speech_ms, spoken_from, spoken_to,
+                                    held=held_until is not None)
                 speech, voiced_run = None, 0
         if speech is not None and not too_long and voiced_total * cfg.frame_ms >= cfg.min_speech_ms:
             yield Utterance(np.concatenate(speech), time.perf_counter(), voiced_total * cfg.frame_ms,  # stream ended
-                            spoken_from, spoken_to)
+                            spoken_from, spoken_to, held=held_until is not None)

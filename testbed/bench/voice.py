@@ -30,17 +30,25 @@ VAD = load_settings(VoiceSettings).vad  # what the service runs: config/voice.ya
 PRIME_S = 10.0
 
 
-def _utterances(path: Path, vad: VadConfig):
+def _utterances(path: Path, vad: VadConfig, hold=None):
     """The clip's utterances, after the endpointer has heard the clip's background for PRIME_S (its lead-in
     before the speech, repeated): the service's endpointer runs for hours and knows the cell's noise, babble
     included, before anyone speaks to it. A clean clip's lead-in is digital silence, which no microphone
-    gives: it is not repeated."""
+    gives: it is not repeated. hold(speech so far) → whether an utterance the babble rules would end goes on,
+    as the service decides it (VoiceService._hold_if_more_may_follow); None: never held."""
     samples = read_wav(path)
     lead = samples[:int(0.45 * RATE)]
     if np.abs(lead).max(initial=0) > 0:
         samples = np.concatenate([np.resize(lead, int(PRIME_S * RATE)), samples])
     frames = (samples[i:i + 480] for i in range(0, len(samples) - 479, 480))
-    return [u for u in Endpointer(vad).utterances(frames) if not u.too_long]  # reported, never recognised
+    endpointer = Endpointer(vad)
+    kept = []
+    for u in endpointer.utterances(frames, pauses=hold is not None):
+        if u.ending and hold(u):
+            endpointer.hold()
+        if u.final and not u.too_long:  # too long: reported, never recognised
+            kept.append(u)
+    return kept
 
 
 def allowed_sets() -> dict[str, set[Command]]:
@@ -84,12 +92,19 @@ def _score(engine_kind: EngineKind, clips, vocabulary) -> dict:
         outcome = "none"
         # chatter and noise are matched against every command: the hardest case for false accepts
         state = allowed.get(clip.expected)
-        for utt in _utterances(clip.path, vad):
+        def hold(ending, state=state):
+            t = recognizer.transcribe(ending.audio, understander.expected_phrases(state))
+            return not t.no_speech and understander.may_go_on(t.text, state)
+
+        for utt in _utterances(clip.path, vad, hold):
             t = recognizer.transcribe(utt.audio, understander.expected_phrases(state))
             if t.no_speech or not t.text:
                 continue
-            u = understander.understand(t.text, t.confidence, state,
-                                        closest=lambda phrases, t=t: recognizer.closest(t, phrases))
+            if utt.held:  # as the service takes it (VoiceService.handle)
+                u = understander.understand_held(t.text, t.confidence, state)
+            else:
+                u = understander.understand(t.text, t.confidence, state,
+                                            closest=lambda phrases, t=t: recognizer.closest(t, phrases))
             understander.pending = None  # clips are independent
             if u.outcome in (Outcome.intent, Outcome.confirm):
                 same_slots = all(abs(u.slots.get(k, -1) - v) < 1e-6 for k, v in clip.slots.items())
