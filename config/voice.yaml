@@ -20,6 +20,7 @@ vad:
   start_above_noise_db: 6     # babble starts no utterance
   end_below_peak_db: 8        # ... nor holds one open: frames this far under the speech's peak are silence
   end_voiced_fraction: 0.2    # an utterance ends when at most this share of the last hangover was voiced
+  babble_hold_ms: 600         # ... unless it is a command a longer one goes on from ("only x": "only x and z")
   push_to_talk: false       # listen only while the GUI/keyboard talk button is held
 engine:
   kind: whisper             # whisper (faster-whisper) or pocketsphinx (light, grammar-based)
