@@ -145,12 +145,9 @@ class VoiceService:
         transcript = self._decided_guess(ending.spoken_to)
         if transcript is None or not (transcript.no_speech or understander.whole_command(transcript.text, self.allowed)
                                       or understander.may_go_on(transcript.text, self.allowed)):
-            if self.guess is not None:
-                self.guess[2].cancel()
-            phrases = understander.expected_phrases(self.allowed)
-            self.guess = (ending.spoken_to, phrases,
-                          self.recognising.submit(self.recognizer.transcribe, ending.audio, phrases))
-            transcript = self.guess[2].result()
+            phrases, recognised = self._recognise_now(ending.audio)
+            self.guess = (ending.spoken_to, phrases, recognised)
+            transcript = recognised.result()
         if not transcript.no_speech and understander.may_go_on(transcript.text, self.allowed):
             self.endpointer.hold()
 
@@ -163,16 +160,21 @@ class VoiceService:
         transcript = guess[2].result()
         return transcript if transcript.decided else None
 
+    def _recognise_now(self, audio) -> tuple[list[str] | None, Future]:
+        """The audio recognised with the phrases that apply now (a guess not started yet is stale: cancelled,
+        not recognised for nothing); the phrases, and the transcript to come."""
+        if self.guess is not None:
+            self.guess[2].cancel()
+        phrases = self.understander.expected_phrases(self.allowed)
+        return phrases, self.recognising.submit(self.recognizer.transcribe, audio, phrases)
+
     def _transcript(self, audio, spoken: tuple[float, float] | None):
         """The guess made at the pause when it applies (see _decided_guess); else now."""
         transcript = self._decided_guess(spoken[1]) if spoken is not None else None
-        guess, self.guess = self.guess, None
-        if transcript is not None:
-            return transcript
-        if guess is not None:
-            guess[2].cancel()  # stale and not started yet: not recognised for nothing
-        phrases = self.understander.expected_phrases(self.allowed)
-        return self.recognising.submit(self.recognizer.transcribe, audio, phrases).result()
+        if transcript is None:
+            transcript = self._recognise_now(audio)[1].result()
+        self.guess = None
+        return transcript
 
     def handle(self, audio, ended_at: float, spoken: tuple[float, float] | None = None,
                held: bool = False) -> Utterance | None:

@@ -92,12 +92,17 @@ def _score(engine_kind: EngineKind, clips, vocabulary) -> dict:
         outcome = "none"
         # chatter and noise are matched against every command: the hardest case for false accepts
         state = allowed.get(clip.expected)
-        def hold(ending, state=state):
+        endings = {}  # spoken_to → (audio, transcript): an utterance not held ends with the same audio
+
+        def hold(ending, state=state, endings=endings):
             t = recognizer.transcribe(ending.audio, understander.expected_phrases(state))
+            endings[ending.spoken_to] = (ending.audio, t)
             return not t.no_speech and understander.may_go_on(t.text, state)
 
         for utt in _utterances(clip.path, vad, hold):
-            t = recognizer.transcribe(utt.audio, understander.expected_phrases(state))
+            audio, t = endings.get(utt.spoken_to, (None, None))
+            if audio is None or not np.array_equal(audio, utt.audio):
+                t = recognizer.transcribe(utt.audio, understander.expected_phrases(state))
             if t.no_speech or not t.text:
                 continue
             if utt.held:  # as the service takes it (VoiceService.handle)
