@@ -9,6 +9,7 @@ source:
   path: build/recordings/demo.db3
   real_time: true
   loop: false
+  exit_at_end: false         # true: once the recording has ended, the service exits (0): a headless run is done
   color_size: [848, 480]     # the D415 colour at 848x480: 69° wide, fx ~615 px
   depth_size: [848, 480]
   fps: 30

@@ -21,6 +21,9 @@ log = logging.getLogger(__name__)
 
 
 class Service(Protocol):
+    """A service may also have `finished`, a threading.Event it sets once its work is done (a recording
+    played to its end, with `source.exit_at_end`): the process then stops as on SIGTERM and exits with 0."""
+
     def start(self) -> None:
         """Called once the bus is set up (subscriptions registered before connecting are fine too)."""
 
@@ -64,9 +67,12 @@ def run_service(settings_cls: type[ServiceSettings], build: Callable[[ServiceSet
         print(f"{settings_cls.service}: {exc}", file=sys.stderr)
         return 2
 
-    stopping = threading.Event()
+    finished = getattr(service, "finished", None)  # set by a service whose work is done (see Service)
+    stopping = finished or threading.Event()  # SIGTERM and SIGINT set it too
+    signalled = []
 
     def request_stop(signum, _frame):
+        signalled.append(signum)
         log.info("%s: %s received, stopping", settings_cls.service, signal.Signals(signum).name)
         stopping.set()
 
@@ -93,6 +99,10 @@ def run_service(settings_cls: type[ServiceSettings], build: Callable[[ServiceSet
             bus.publish(topics.HEARTBEAT, Heartbeat(service=settings_cls.service,
                                                     uptime_s=time.monotonic() - started,
                                                     handled=bus.handled, errors=bus.errors))
+    done = finished is not None and not signalled
+    if done:
+        log.info("%s: its work is done, stopping", settings_cls.service)
+        bus.wait_connected(10.0)  # what it published while connecting is queued: sent, then the offline status
     service.stop()
-    bus.close()
+    bus.close(detail="finished: its work is done" if done else "stopped")
     return 0

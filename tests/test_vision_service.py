@@ -18,18 +18,21 @@ from shared.camera.source import CameraStalled, RealSenseSource
 from shared.commands import Command, Mode
 from shared.config import REPO_ROOT, load_settings
 from shared.messages import (
+    Availability,
     CalibrationResult,
     CameraState,
     CameraStatus,
     FingertipPose,
     FsmState,
+    Heartbeat,
     Intent,
     IntentSource,
     MarkerStatus,
     PreviewImage,
+    ServiceStatus,
     TrackingState,
 )
-from testbed.harness import bus_env, bus_settings
+from testbed.harness import ServiceProcess, bus_env, bus_settings
 from testbed.vision import scenarios as S
 from tests.vision_support import error_mm, make
 
@@ -133,6 +136,8 @@ def test_stalled_stream_is_reported_retried_and_no_stale_point_is_sent(tmp_path,
     ({"NOCODE_MARKER__SIZE_M": "0"}, "marker.size_m: Input should be greater than 0"),
     ({"NOCODE_MARKER__DICTIONARY": "DICT_9X9_1"}, "unknown ArUco dictionary 'DICT_9X9_1'"),
     ({"NOCODE_TRACKING__MODEL_PATH": "/nowhere/hand.task"}, "/nowhere/hand.task not found"),
+    ({"NOCODE_SOURCE__EXIT_AT_END": "true", "NOCODE_SOURCE__LOOP": "true"},
+     "source.exit_at_end: only a recording that does not loop ends"),
 ])
 def test_bad_start_up_is_a_clear_error(broker, session_recording, tmp_path, env, message):
     full = {**os.environ, **bus_env(broker.files), **vision_env(tmp_path, session_recording.path), **env}
@@ -149,3 +154,30 @@ def test_corrupt_recording_is_a_clear_error(broker, tmp_path):
     done = subprocess.run([sys.executable, "-m", "services.vision"], cwd=REPO_ROOT, env=full, capture_output=True,
                           text=True, timeout=60)
     assert done.returncode == 2 and "cannot open recording" in done.stderr
+
+
+@pytest.mark.parametrize("service", ["vision", "vision_teleop"])
+@pytest.mark.parametrize("exit_at_end", [True, False])
+def test_a_camera_service_stops_at_the_end_of_its_recording_only_if_asked(tmp_path, broker, client, service,
+                                                                           exit_at_end):
+    """A headless run on a recording is done when the recording is: with source.exit_at_end the service
+    exits with 0 and says so in its offline status; by default it stays up (a cell's service, which compose
+    would restart and replay)."""
+    recording = make(tmp_path / "short.db3", S.hold(S.target_grid()["T5"], 12, "T5"))
+    rec = client().watch(topics.CAMERA, service).watch(topics.STATUS, service).watch(topics.HEARTBEAT, service).start()
+    own = vision_env(tmp_path, recording.path) if service == "vision" else {"NOCODE_SOURCE__PATH": str(recording.path)}
+    env = {**own, "NOCODE_SOURCE__REAL_TIME": "false", "NOCODE_HEARTBEAT_S": "0.3",
+           "NOCODE_SOURCE__EXIT_AT_END": str(exit_at_end).lower()}
+    process = ServiceProcess(service, broker.files, env=env).start()
+    try:
+        ended = rec.wait_for(CameraStatus, lambda s: s.state is CameraState.ended, timeout_s=120)
+        if exit_at_end:
+            assert process.process.wait(60) == 0, process.output()
+            offline = rec.wait_for(ServiceStatus, lambda s: s.availability is Availability.offline)
+            assert offline.detail == "finished: its work is done" and offline.header.seq > ended.header.seq
+        else:
+            later = rec.wait_for(Heartbeat, lambda h: h.header.seq > ended.header.seq + 3, timeout_s=30)
+            assert process.process.poll() is None, process.output()
+            assert not any(s.availability is Availability.offline for s in rec.of(ServiceStatus)), later
+    finally:
+        process.stop()

@@ -47,6 +47,7 @@ class VisionService:
         self.make_tracker = make_tracker or (lambda: hand_tracker(settings.tracking))
         self.loop = CameraLoop(make_source or (lambda: RealSenseSource(settings.source, settings.filters)),
                                settings.source.retry_s, self._report_camera, self._on_frame, self._on_open)
+        self.finished = self.loop.ended if settings.source.exit_at_end else None  # shared/runner.py stops then
         self.pipeline: FingertipPipeline | None = None
         self.preview: PreviewRenderer | None = None
         self.camera_id = ""

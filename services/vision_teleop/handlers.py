@@ -24,6 +24,7 @@ class VisionTeleopService:
         self.settings, self.bus = settings, bus
         self.loop = CameraLoop(lambda: RealSenseSource(settings.source, settings.filters), settings.source.retry_s,
                                self._report, self._on_frame, self._on_open)
+        self.finished = self.loop.ended if settings.source.exit_at_end else None  # shared/runner.py stops then
         self.camera_id = ""
         self.pipeline: PalmPipeline | None = None
         self.tracker = None

@@ -23,6 +23,10 @@ class SourceConfig(BaseModel):
     path: RepoPath | None = Field(None, description="Recording: a .db3 or .bag file.")
     real_time: bool = Field(True, description="Recording: play at the recorded pace (False: as fast as we go).")
     loop: bool = Field(False, description="Recording: start again at the end instead of ending the stream.")
+    exit_at_end: bool = Field(False, description=(
+        "Recording: once it has ended (camera state `ended` published) the service stops and exits with 0, its "
+        "status offline: for a headless run that processes a recording and is done. False: it stays up, as a "
+        "cell's service does (compose restarts one that exits, and the recording would play again)."))
     color_size: tuple[int, int] = (848, 480)
     depth_size: tuple[int, int] = (848, 480)
     fps: int = Field(30, ge=6, le=90)
@@ -33,6 +37,8 @@ class SourceConfig(BaseModel):
     def _recording_needs_a_path(self):
         if self.kind is SourceKind.recording and self.path is None:
             raise ValueError("source.path is required for a recording source")
+        if self.exit_at_end and (self.kind is not SourceKind.recording or self.loop):
+            raise ValueError("source.exit_at_end: only a recording that does not loop ends")
         return self
 
 

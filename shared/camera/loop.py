@@ -54,6 +54,7 @@ class CameraLoop:
         self.make_source, self.retry_s, self.report = make_source, retry_s, report
         self.on_frame, self.on_open = on_frame, on_open
         self.stopping = threading.Event()
+        self.ended = threading.Event()  # the recording played to its end
         self.thread = threading.Thread(target=self._run, name="camera", daemon=True)
 
     def start(self) -> None:
@@ -77,6 +78,7 @@ class CameraLoop:
                         return
                     self.on_frame(source, frame)
                 self.report(CameraState.ended, f"{source.description}: end of the recording")
+                self.ended.set()
                 return
             except CameraError as exc:
                 log.warning("%s; retrying in %g s", exc, self.retry_s)
