@@ -12,7 +12,7 @@ import pytest
 
 from services.voice.audio import AudioError, PipeSource, read_wav
 from services.voice.config import AudioConfig, AudioKind, EngineConfig, VadConfig, VoiceSettings
-from services.voice.engines import WhisperEngine
+from services.voice.engines import Transcript, WhisperEngine
 from services.voice.handlers import VoiceService
 from services.voice.vad import Endpointer
 from shared import topics
@@ -104,6 +104,15 @@ class CountingWhisper:
 @pytest.fixture(scope="module")
 def counting():
     return CountingWhisper()
+
+
+class MishearingPauses(CountingWhisper):
+    """The bundled Whisper, but a pause's guess (its audio ends in 90 ms repeated) is heard as 'only y, y',
+    as one machine's int8 arithmetic heard an espeak 'only x' there: a command that may go on."""
+
+    def transcribe(self, audio, expected=None, quick=False):
+        heard = super().transcribe(audio, expected, quick)
+        return Transcript("only y, y", 0.9) if quick and not heard.no_speech else heard
 
 
 def run_service(broker, client, counting, path, state: FsmState | None = None, vad: VadConfig | None = None):
@@ -305,7 +314,19 @@ def test_a_command_cut_where_the_babble_rules_end_it_is_taken_whole(broker, clie
                       BABBLE_RULES)
     assert [i.command for i in rec.of(Intent)] == [Command.only_x], [u.text for u in rec.of(Utterance)]
     (unheld,) = [u for u in Endpointer(BABBLE_RULES).utterances(frames_of(alone)) if u.final]
-    # recognised at the pause and (the pause's guess being no command: here 'only y, z only, y') where it
-    # would have ended; the end, babble_hold_ms later, used that and was not recognised again
+    # recognised at the pause and (the pause's guess being no whole command: 'only y, z only, y' on one
+    # machine, 'only y, y' on another) again where it would have ended; the end, babble_hold_ms later, used
+    # that and was not recognised again
     held_in_vain = len(unheld.audio) + BABBLE_RULES.babble_hold_ms // BABBLE_RULES.frame_ms * 480
     assert len(counting.calls) <= 2 and held_in_vain not in counting.calls
+
+
+def test_a_hold_is_decided_on_the_speech_alone_not_on_the_pauses_guess(broker, client, audio_dir):
+    """The pause's guess of a command that may go on is not what the hold and its end use: misheard there
+    ('only y, y'), 'only x' is still obeyed as 'only x'."""
+    alone = np.concatenate([silence(0.5), words("only x", audio_dir), silence(1.5)])
+    mishearing = MishearingPauses()
+    rec = run_service(broker, client, mishearing, write_wav(audio_dir / "alone.wav", alone), TRANSLATING,
+                      BABBLE_RULES)
+    assert [i.command for i in rec.of(Intent)] == [Command.only_x], [u.text for u in rec.of(Utterance)]
+    assert len(mishearing.calls) == 2, "recognised at the pause, and again where the babble rules would end it"

@@ -137,14 +137,16 @@ class VoiceService:
     def _hold_if_more_may_follow(self, ending) -> None:
         """Where the babble rules would end the utterance: it is held open if its speech so far is a command
         another allowed one goes on from, so that 'only x' cut from 'only x and z' by the babble's pause is
-        not obeyed. The pause's recognition is used when it is a command (whole, or one that may go on) or
-        no speech; otherwise (stale, undecided, or no command: the pause's audio, its last 90 ms repeated,
-        gave 'only y, z only, y' for an 'only x' the whole audio gives right) the speech is recognised again
-        here, and the end, held in vain or not, uses that."""
+        not obeyed. The pause's recognition is used when it is no speech or a whole command (nothing is held:
+        the end uses it as it would have); otherwise the speech is recognised again on its own audio here,
+        and the hold and the end, held in vain or not, use that. Why: the pause's audio, its last 90 ms
+        repeated, is heard worse than the speech alone: for an espeak 'only x' it gave 'only y, z only, y'
+        (no command) on one machine and 'only y, y' ('only y', which may go on) on another, whose int8
+        arithmetic differs; the speech alone gave 'only x' on both."""
         understander = self.understander
         transcript = self._decided_guess(ending.spoken_to)
-        if transcript is None or not (transcript.no_speech or understander.whole_command(transcript.text, self.allowed)
-                                      or understander.may_go_on(transcript.text, self.allowed)):
+        if transcript is None or not (transcript.no_speech
+                                      or understander.whole_command(transcript.text, self.allowed)):
             phrases, recognised = self._recognise_now(ending.audio)
             self.guess = (ending.spoken_to, phrases, recognised)
             transcript = recognised.result()
