@@ -135,15 +135,21 @@ def test_servol_that_only_turns_the_tool_keeps_the_tcp_in_place_however_bunched(
 
 def test_speedl_moves_along_the_twist_until_speed_stop(rtde):
     _, receive, control, _, _ = rtde
-    start = receive.getActualTCPPose()
+    start, began = receive.getActualTCPPose(), receive.getTimestamp()
     with hang_guard():
         control.speedL([0.0, 0.0, 0.05, 0, 0, 0], 0.5, 0.0)
         controller_wait(receive, 0.5)
         control.speedStop()
     controller_wait(receive, 0.2)
-    moved = np.subtract(settled(receive)[:3], start[:3])
-    assert 0.01 < moved[2] < 0.03 and abs(moved[0]) < 1e-4 and abs(moved[1]) < 1e-4
+    stopped, ended = settled(receive), receive.getTimestamp()
+    moved = np.subtract(stopped[:3], start[:3])
+    # at least 0.5 s of the controller's time at 0.05 m/s, less the ramp up; at most as long as it ran: on a
+    # busy machine the stop reaches a controller catching up on its clock later in the controller's time
+    assert 0.02 < moved[2] <= 0.05 * (ended - began) and abs(moved[0]) < 1e-4 and abs(moved[1]) < 1e-4, \
+        (moved, ended - began)
     assert np.allclose(receive.getActualTCPSpeed(), 0, atol=1e-9)
+    controller_wait(receive, 0.2)
+    assert np.allclose(receive.getActualTCPPose(), stopped, atol=1e-9), "stopped, it stays"
 
 
 def test_async_move_then_stopl_stops_short(rtde):
