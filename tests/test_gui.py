@@ -137,12 +137,16 @@ def test_take_point_counts_the_point_and_draws_it_in_the_3d_view(page, bus, cell
     points = (f"[...getElement({scene_id[1:]}).objects.values()]"
               ".filter(o => o.mesh && o.mesh.name === 'taught point').length")
     assert page.evaluate(points) == 0
-    for _attempt in range(6):  # the recorded finger moves between holds: a refusal is answered and repeated
+    # the recorded finger moves between holds: a refusal is answered and repeated, for up to a minute (six
+    # tries in 7.5 s all fell on a move in one run on a slow machine)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
         bus.clear()
         page.get_by_test_id("cmd-take_point").click()
         taken = bus.wait_for(TeachingProgress, lambda p: p.command is Command.take_point, timeout_s=15)
         if taken.ok:
             break
+        time.sleep(0.5)
     expect(page.get_by_test_id("teaching")).to_have_attribute("data-points", "1")
     expect(page.get_by_test_id("scene-caption")).to_have_attribute("data-points", "1")
     page.wait_for_function(f"{points} === 1")  # the sphere is in the three.js scene
@@ -213,7 +217,17 @@ def test_the_teleoperation_screen_shows_the_hand_the_locked_box_and_the_offset(p
                 continue
         expect(page.get_by_test_id("teleop")).to_have_text(re.compile("teleop: locked"))
         page.screenshot(path=SCREENSHOTS / "teleoperation.png", full_page=True)
-        page.get_by_test_id("cmd-home").click()
+        for _attempt in range(3):
+            # the recorded hand leaves the view, which allows 'lock' again and redraws the buttons: in one run
+            # on a slow machine no 'home' left the page clicked about then (the button clicked was the one
+            # redrawn); a person clicks again, and so does the test
+            bus.clear()
+            page.get_by_test_id("cmd-home").click()
+            try:
+                bus.wait_for(Intent, lambda i: i.command is Command.home, timeout_s=10)
+                break
+            except AssertionError:
+                continue
         expect(state_of(page)).to_have_text("idle")
     finally:
         for proc in started:

@@ -18,6 +18,10 @@ from shared.program_store import ProgramStore
 from testbed.harness import ServiceProcess, bus_settings
 from tests.robot_support import start_sim
 
+# on a slow machine beside other work, starting four services took 100 s in one run, and the simulated
+# controller (its own clock) 47 s of wall time to reach the first waypoint in another: the waits allow it
+pytestmark = pytest.mark.timeout(300)
+
 
 def edges() -> Program:
     line = [(x, -0.12, 0.012) for x in np.linspace(-0.06, 0.06, 7)]
@@ -38,7 +42,7 @@ def cell(broker, fsm, start_service, client, tmp_path):
                                    "NOCODE_CODE_DIR": str(tmp_path / "code")})
     rec = client().watch(topics.PLAYBACK_PROGRESS, "playback").watch(topics.FSM_STATE, "fsm") \
         .watch(topics.ROBOT_STATE, "robot_bridge").start()
-    rec.wait_for(RobotState, lambda s: s.connected and s.program_running, timeout_s=20)
+    rec.wait_for(RobotState, lambda s: s.connected and s.program_running, timeout_s=60)
     with IntentClient(bus_settings(broker.files), "cell1") as keyboard:
         yield keyboard, rec, calibration
     for p in reversed(procs):
@@ -84,7 +88,7 @@ def test_play_runs_to_the_end_and_the_fsm_returns_to_ready(cell):
     keyboard.say("playback mode")
     keyboard.say("play")
     progress(rec, lambda p: p.sub_state == "playing")
-    done = progress(rec, lambda p: p.command == "play" and p.ok and p.feedback.endswith("played"), timeout_s=60)
+    done = progress(rec, lambda p: p.command == "play" and p.ok and p.feedback.endswith("played"), timeout_s=240)
     rec.wait_for(FsmState, lambda s: s.mode == "playback" and s.sub_state == "ready")
     seen = {p.waypoint for p in rec.of(PlaybackProgress) if p.waypoint is not None}
     assert len(seen) >= 4
@@ -98,7 +102,7 @@ def test_stop_halts_the_robot_at_once(cell):
     keyboard.say("playback mode")
     keyboard.say("set speed 20")
     keyboard.say("play")
-    progress(rec, lambda p: p.waypoint is not None and p.waypoint >= 1, timeout_s=30)
+    progress(rec, lambda p: p.waypoint is not None and p.waypoint >= 1, timeout_s=120)
     keyboard.say("stop")
     progress(rec, lambda p: p.command == "stop" and "stopped" in p.feedback)
     rec.wait_for(FsmState, lambda s: s.sub_state == "ready")
@@ -112,7 +116,7 @@ def test_the_robot_stops_when_the_fsm_dies_during_play(cell, fsm):
     keyboard.say("playback mode")
     keyboard.say("set speed 20")
     keyboard.say("play")
-    progress(rec, lambda p: p.waypoint is not None and p.waypoint >= 1, timeout_s=30)
+    progress(rec, lambda p: p.waypoint is not None and p.waypoint >= 1, timeout_s=120)
     fsm.process.kill()  # no goodbye: the broker publishes its last will
     progress(rec, lambda p: "main controller went offline" in p.feedback)
     rec.clear()
