@@ -228,7 +228,9 @@ def test_the_teleoperation_screen_shows_the_hand_the_locked_box_and_the_offset(p
                 break
             except AssertionError:
                 continue
-        expect(state_of(page)).to_have_text("idle")
+        # an FSM on a machine falling behind (the simulated controller 2.1 s behind the wall clock) showed no
+        # idle within 10 s in one run
+        expect(state_of(page)).to_have_text("idle", timeout=30_000)
     finally:
         for proc in started:
             proc.stop()
