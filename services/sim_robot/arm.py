@@ -7,11 +7,11 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from services.sim_robot import ur10
 from services.sim_robot.config import SimRobotSettings
 from services.sim_robot.motion import JointPath, SpeedProfile, ToolPath, ToolWaypoint
+from shared.poses import matrix_rotvec, rotvec_matrix
 
 STOP_DECELERATION = 4.0  # m/s², rad/s²: a stop the program did not ask for
 
@@ -71,11 +71,11 @@ class ToolServoMotion:
     def step(self, arm: Arm, dt: float) -> np.ndarray:
         fraction = min(1.0, dt / max(self.t, dt))
         X_now = arm.tcp()
-        turn = Rotation.from_matrix(self.X_target[:3, :3] @ X_now[:3, :3].T).as_rotvec()
+        turn = matrix_rotvec(self.X_target[:3, :3] @ X_now[:3, :3].T)
         for _ in range(4):  # a step beyond the joint speed limit is shortened along the line, not in joints
             X = X_now.copy()
             X[:3, 3] += (self.X_target[:3, 3] - X_now[:3, 3]) * fraction
-            X[:3, :3] = Rotation.from_rotvec(turn * fraction).as_matrix() @ X_now[:3, :3]
+            X[:3, :3] = rotvec_matrix(turn * fraction) @ X_now[:3, :3]
             q = arm.solve(X)
             over = float(np.max(np.abs(q - arm.q) / (ur10.MAX_JOINT_SPEED * dt)))
             if over <= 1.0:
@@ -109,7 +109,7 @@ class SpeedMotion:
             self.done = True
         X = arm.tcp()
         X[:3, 3] += self.v[:3] * dt
-        X[:3, :3] = Rotation.from_rotvec(self.v[3:] * dt).as_matrix() @ X[:3, :3]
+        X[:3, :3] = rotvec_matrix(self.v[3:] * dt) @ X[:3, :3]
         return arm.solve(X)
 
 
@@ -236,19 +236,23 @@ class Arm:
     def step(self, dt: float, motion_dt: float, moving: bool) -> None:
         """Advance the motion by `motion_dt` (the speed slider scales it) over a cycle of `dt`; Fault if the
         motion breaks a limit (the arm then stays where it was)."""
+        if self.motion is None or not moving:  # still, as most cycles are: no kinematics to compute
+            if self.motion is not None and self.motion.done:
+                self.motion = None
+            self.qd, self.tcp_speed = np.zeros(6), np.zeros(6)
+            return
         q_before, X_before = self.q.copy(), self.tcp()
         try:
-            if self.motion is not None and moving:
-                q = self.motion.step(self, motion_dt)
-                if np.any(np.abs(q) > ur10.JOINT_LIMIT_RAD):
-                    raise Fault("joint limit reached")
-                if np.any(np.abs(q - self.q) > ur10.MAX_JOINT_SPEED * dt * 1.5 + 1e-9):
-                    raise Fault("joint speed limit exceeded (singularity)")
-                self.q = q
+            q = self.motion.step(self, motion_dt)
+            if np.any(np.abs(q) > ur10.JOINT_LIMIT_RAD):
+                raise Fault("joint limit reached")
+            if np.any(np.abs(q - self.q) > ur10.MAX_JOINT_SPEED * dt * 1.5 + 1e-9):
+                raise Fault("joint speed limit exceeded (singularity)")
+            self.q = q
         finally:
             if self.motion is not None and self.motion.done:
                 self.motion = None
             self.qd = (self.q - q_before) / dt
             X = self.tcp()
-            self.tcp_speed = np.concatenate([(X[:3, 3] - X_before[:3, 3]) / dt, Rotation.from_matrix(
-                X[:3, :3] @ X_before[:3, :3].T).as_rotvec() / dt])
+            self.tcp_speed = np.concatenate([(X[:3, 3] - X_before[:3, 3]) / dt,
+                                             matrix_rotvec(X[:3, :3] @ X_before[:3, :3].T) / dt])

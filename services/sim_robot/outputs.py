@@ -3,6 +3,8 @@ interface (RTDE, primary/secondary, realtime): joint and tool state, modes, driv
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from services.sim_robot import rtde_wire as w
@@ -35,8 +37,8 @@ def cycle_outputs(ctl: Controller) -> dict[str, object]:
     safety_bits = ((1 if safety == SAFETY_NORMAL else 0) | (ctl.protective_stop << 2)
                    | ((ctl.emergency_stop << 6) | (ctl.emergency_stop << 7)))
     powered = int(ctl.robot_mode is not RobotMode.POWER_OFF)  # bit 0 of the robot status: power on
-    frames = ur10.fk_frames(ctl.arm.q)
-    X_flange = frames[-1]
+    tcp_pose, flange_pose, tcp_offset, elbow, accelerometer = _kinematics(ctl.arm.q.tobytes(),
+                                                                          ctl.arm.X_flange_tcp.tobytes())
     drives = ctl.drives
     current, torque = list(drives.current), list(drives.torque)
     values = {
@@ -56,14 +58,23 @@ def cycle_outputs(ctl: Controller) -> dict[str, object]:
         "actual_configurable_digital_output_bits": (ctl.digital_out >> 8) & 0xFF,
         "actual_main_voltage": ARM_VOLTAGE_V, "actual_robot_voltage": ARM_VOLTAGE_V if powered else 0.0,
         "actual_execution_time": 0.3,
-        "actual_TCP_pose": to_pose(X_flange @ ctl.arm.X_flange_tcp), "actual_tool_flange_pose": to_pose(X_flange),
-        "tcp_offset": to_pose(ctl.arm.X_flange_tcp), "elbow_position": list(frames[2][:3, 3]),
-        # at rest the accelerometer reads gravity's reaction, in the flange frame
-        "actual_tool_accelerometer": list(X_flange[:3, :3].T @ [0.0, 0.0, GRAVITY_MPS2]),
+        "actual_TCP_pose": tcp_pose, "actual_tool_flange_pose": flange_pose, "tcp_offset": tcp_offset,
+        "elbow_position": elbow, "actual_tool_accelerometer": accelerometer,
     }
     values["target_TCP_pose"] = values["actual_TCP_pose"]
     ctl.output_cache = (ctl.cycles, values)
     return values
+
+
+@functools.lru_cache(maxsize=8)
+def _kinematics(q: bytes, X_flange_tcp: bytes) -> tuple[tuple[float, ...], ...]:
+    """The outputs that depend on the joints and the tool alone, kept while the arm stands still (most
+    cycles; immutable, as every client of the cycle reads them). Arguments: the arrays' bytes (float64)."""
+    frames = ur10.fk_frames(np.frombuffer(q))
+    X_flange, X_tcp = frames[-1], np.frombuffer(X_flange_tcp).reshape(4, 4)
+    return (to_pose(X_flange @ X_tcp), to_pose(X_flange), to_pose(X_tcp), tuple(map(float, frames[2][:3, 3])),
+            # at rest the accelerometer reads gravity's reaction, in the flange frame
+            tuple(map(float, X_flange[:3, :3].T @ [0.0, 0.0, GRAVITY_MPS2])))
 
 
 def robot_power_w(ctl: Controller) -> float:
