@@ -47,6 +47,7 @@ x-robot: &robot
     args:
       EXTRAS: robot
   image: nocode-hrc/robot:latest
+  cap_add: [SYS_NICE]  # the controller's loop and the robot's link before other work (config/*.yaml nice)
   depends_on: [broker]
   restart: unless-stopped
 
