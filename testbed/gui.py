@@ -19,9 +19,12 @@ SCREENSHOTS = REPO_ROOT / "build" / "gui"
 class GuiCell(ProcessCell):
     SERVICES = ("fsm", "teaching", "vision", "voice", "sim_robot", "robot_bridge", "gui")
 
-    def __init__(self, root: Path, recording: Path, audio: Path, services=SERVICES, gui_env=None):
+    def __init__(self, root: Path, recording: Path, audio: Path, services=SERVICES, gui_env=None,
+                 camera_nice: int | None = None):
+        """camera_nice: the teaching camera's scheduling priority instead of its config's (nice -10)."""
         super().__init__(root)
         self.gui_env = gui_env or {}
+        self.camera_nice = camera_nice
         self.recording, self.audio, self.services = recording, audio, services
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}/"
@@ -56,8 +59,9 @@ class GuiCell(ProcessCell):
         return self
 
     def vision_env(self) -> dict[str, str]:
-        return {"NOCODE_SOURCE__PATH": str(self.recording), "NOCODE_SOURCE__LOOP": "true",
-                "NOCODE_SOURCE__REAL_TIME": "true", "NOCODE_CALIBRATION__PROFILES_DIR": str(self.root / "profiles")}
+        env = {"NOCODE_SOURCE__PATH": str(self.recording), "NOCODE_SOURCE__LOOP": "true",
+               "NOCODE_SOURCE__REAL_TIME": "true", "NOCODE_CALIBRATION__PROFILES_DIR": str(self.root / "profiles")}
+        return env if self.camera_nice is None else {**env, "NOCODE_NICE": str(self.camera_nice)}
 
     def process(self, name: str) -> ServiceProcess:
         return next(p for p in self.procs if p.name == name)

@@ -61,13 +61,16 @@ def eventually(check, timeout_s: float = 1.0, poll_s: float = 0.002) -> bool:
     return True
 
 
-def controller_wait(receive, seconds: float, during=None, guard_s: float = 60.0) -> None:
+def controller_wait(receive, seconds: float, during=None, guard_s: float = 60.0, until=None) -> None:
     """Wait `seconds` of the controller's time (its RTDE timestamp), calling during() meanwhile: on a busy
     machine the simulated controller falls behind the wall clock and catches up, so a motion's length follows
-    its time, not a wall-clock sleep. guard_s (wall) only ends a wait on a controller that stopped."""
+    its time, not a wall-clock sleep. until(): ends the wait once true (what a command did shows: the time
+    counts from the newest package this process has read, which a starved test process reads late, so a
+    command sent now may take effect after that time plus `seconds`). guard_s (wall) only ends a wait on a
+    controller that stopped."""
     end = receive.getTimestamp() + seconds
     deadline = time.monotonic() + guard_s
-    while receive.getTimestamp() < end:
+    while receive.getTimestamp() < end and not (until is not None and until()):
         if time.monotonic() > deadline:
             raise TimeoutError(f"the controller's clock did not advance {seconds:g} s in {guard_s:g} s")
         if during is not None:

@@ -50,7 +50,9 @@ def cell(tmp_path_factory):
         pytest.skip(f"hand photographs not available: {exc}")
     audio = root / "audio"
     stream(["help"], root / "voices", audio / "help.wav", gap_s=1.5)
-    with GuiCell(root / "cell", rec_path, audio) as cell:
+    # the page is what is tested: the camera at its nice -10 (1.5 of this 2-core machine's cores for a
+    # recording's frames) left the GUI and the browser so little that CI's page loads timed out at 30 s
+    with GuiCell(root / "cell", rec_path, audio, camera_nice=0) as cell:
         yield cell
 
 
@@ -201,7 +203,8 @@ def test_the_teleoperation_screen_shows_the_hand_the_locked_box_and_the_offset(p
     except FixturesMissing as exc:
         pytest.skip(f"hand photographs not available: {exc}")
     started = [ServiceProcess("vision_teleop", cell.broker.files, env={
-        "NOCODE_SOURCE__PATH": str(path), "NOCODE_SOURCE__LOOP": "true", "NOCODE_PREVIEW__RATE_HZ": "10"}).start(),
+        "NOCODE_SOURCE__PATH": str(path), "NOCODE_SOURCE__LOOP": "true", "NOCODE_PREVIEW__RATE_HZ": "10",
+        "NOCODE_NICE": "0"}).start(),  # as the teaching camera's (the cell fixture)
         ServiceProcess("teleop", cell.broker.files).start()]
     try:
         for proc in started:
@@ -220,17 +223,15 @@ def test_the_teleoperation_screen_shows_the_hand_the_locked_box_and_the_offset(p
         for _attempt in range(3):
             # the recorded hand leaves the view, which allows 'lock' again and redraws the buttons: in one run
             # on a slow machine no 'home' left the page clicked about then (the button clicked was the one
-            # redrawn); a person clicks again, and so does the test
-            bus.clear()
+            # redrawn); in another no idle came within 30 s of a 'home' that left the page (the FSM refuses
+            # one older than 2 s when it reads it). A person clicks again, and so does the test
             page.get_by_test_id("cmd-home").click()
             try:
-                bus.wait_for(Intent, lambda i: i.command is Command.home, timeout_s=10)
+                expect(state_of(page)).to_have_text("idle", timeout=15_000)
                 break
             except AssertionError:
                 continue
-        # an FSM on a machine falling behind (the simulated controller 2.1 s behind the wall clock) showed no
-        # idle within 10 s in one run
-        expect(state_of(page)).to_have_text("idle", timeout=30_000)
+        expect(state_of(page)).to_have_text("idle")
     finally:
         for proc in started:
             proc.stop()

@@ -119,15 +119,23 @@ def test_servol_that_only_turns_the_tool_keeps_the_tcp_in_place_however_bunched(
     start = receive.getActualTCPPose()
     X_start = to_matrix(start)
     seen = []
+
+    def turn_now():
+        return Rotation.from_matrix(to_matrix(seen[-1])[:3, :3] @ X_start[:3, :3].T).magnitude() if seen else 0.0
+
     with hang_guard():
         for k in (1, 2, 3):
             X = X_start.copy()
             X[:3, :3] = Rotation.from_rotvec([0.1 * k, 0.0, 0.0]).as_matrix() @ X_start[:3, :3]
             control.servoL(to_pose(X), 0.5, 0.5, 1 / 125, 0.1, 300)
             controller_wait(receive, 0.3, during=lambda: seen.append(receive.getActualTCPPose()))
+        # the last target followed to its end before the stop (the gaps above may have been shorter, as a
+        # late stream's are: this process reads the controller's packages late on a busy machine)
+        controller_wait(receive, 1.0, during=lambda: seen.append(receive.getActualTCPPose()),
+                        until=lambda: turn_now() > 0.299)
         control.servoStop()
+    turned = turn_now()
     seen = np.array(seen)
-    turned = Rotation.from_matrix(to_matrix(seen[-1])[:3, :3] @ X_start[:3, :3].T).magnitude()
     assert turned > 0.25, turned
     drift = np.linalg.norm(seen[:, :3] - start[:3], axis=1).max()
     assert drift < 1e-4, f"the TCP moved {1000 * drift:.2f} mm"
