@@ -192,7 +192,9 @@ def test_unreachable_pose_is_a_protective_stop_until_released(rtde):
         deadline = time.monotonic() + 5
         while not control.isProgramRunning() and time.monotonic() < deadline:
             time.sleep(0.01)
-    assert not receive.isProtectiveStopped()
+    # the receive interface's own stream says so too, once this process has read that far (a busy machine's
+    # test process read it late: still stopped after the control interface's program ran again)
+    assert eventually(lambda: not receive.isProtectiveStopped(), timeout_s=5.0)
     with hang_guard():
         assert control.moveL(offset(receive.getActualTCPPose(), dz=-0.01), 0.1, 1.0)
 
