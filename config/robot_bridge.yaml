@@ -1,7 +1,8 @@
 # The robot bridge (services/robot_bridge): the only door to a robot.
 backend: ur_rtde
 # The robot's link (commands judged and sent, the servo stream, its watchdog) runs beside the cameras (their
-# -10), not after them: at 0 it waited behind their frames on a busy machine. Needs CAP_SYS_NICE.
+# -10), not after them: at 0, on CI's busy machine, it took a command 2.4 s after it was sent and refused it
+# as stale (bus.command_max_age_s). Needs CAP_SYS_NICE.
 nice: -10
 ur:
   host: 127.0.0.2        # the simulated UR10 of make demo; a real robot's address on the cell network
