@@ -30,7 +30,8 @@ ENV NOCODE_CONFIG_DIR=/app/config \
     NOCODE_BUS__HOST=broker \
     NOCODE_BUS__PORT=1883 \
     NOCODE_BUS__SECRETS_DIR=/run/secrets \
-    PYTHONUNBUFFERED=1
+    PYTHONUNBUFFERED=1 \
+    PYTHONFAULTHANDLER=1
 RUN useradd --create-home --uid 1000 nocode
 USER nocode
 CMD ["python", "-m", "services.fsm"]

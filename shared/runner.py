@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import logging
 import os
 import signal
@@ -56,6 +57,9 @@ def set_nice(nice: int) -> str | None:
 
 def run_service(settings_cls: type[ServiceSettings], build: Callable[[ServiceSettings, Bus], Service]) -> int:
     """Entry point body of every service's __main__: returns the process exit code."""
+    # a crash in native code (a camera SDK, a model runtime) leaves every thread's Python stack in the log:
+    # a service once died of SIGSEGV at start-up with an empty log
+    faulthandler.enable()
     try:
         settings = load_settings(settings_cls)
         configure_logging(settings.log_level)

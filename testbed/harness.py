@@ -38,7 +38,7 @@ class ServiceProcess:
         self.name, self.files, self.cell = name, files, cell
         # a bridge here keeps its emergency stop beside its broker: a test's stop never latches another run's
         self.env = {**os.environ, **bus_env(files, cell), "NOCODE_ESTOP_LATCH_DIR": str(files.root / "estop"),
-                    "PYTHONUNBUFFERED": "1", **(env or {})}
+                    "PYTHONUNBUFFERED": "1", "PYTHONFAULTHANDLER": "1", **(env or {})}  # a crash's stacks, imports too
         self.log_path = (log_dir or files.root) / f"{name}-{cell}.log"
         self.process: subprocess.Popen | None = None
 

@@ -49,6 +49,19 @@ def test_a_service_runs_every_thread_at_its_configured_priority(broker):
         fsm.stop()
 
 
+def test_a_service_that_crashes_in_native_code_leaves_its_stacks_in_its_log(broker):
+    """A segmentation fault while the service builds (where a camera SDK or a model runtime would crash)."""
+    crash = "\n".join(["import faulthandler",
+                       "from services.fsm.config import FsmSettings",
+                       "from shared.runner import run_service",
+                       "def build_and_crash(settings, bus):",
+                       "    faulthandler._sigsegv()",
+                       "run_service(FsmSettings, build_and_crash)"])
+    done = run(["-c", crash], broker)
+    assert done.returncode == -signal.SIGSEGV
+    assert "Fatal Python error: Segmentation fault" in done.stderr and "build_and_crash" in done.stderr, done.stderr
+
+
 def test_bad_configuration_exits_2_with_the_reason(broker):
     done = run(["-m", "services.fsm"], broker, NOCODE_MIN_CONFIDENCE="7")
     assert done.returncode == 2
