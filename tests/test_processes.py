@@ -57,7 +57,7 @@ def test_a_service_that_crashes_in_native_code_leaves_its_stacks_in_its_log(brok
                        "def build_and_crash(settings, bus):",
                        "    faulthandler._sigsegv()",
                        "run_service(FsmSettings, build_and_crash)"])
-    done = run(["-c", crash], broker)
+    done = run(["-c", crash], broker, PYTHONFAULTHANDLER="")  # the runner's doing, not the environment's
     assert done.returncode == -signal.SIGSEGV
     assert "Fatal Python error: Segmentation fault" in done.stderr and "build_and_crash" in done.stderr, done.stderr
 
